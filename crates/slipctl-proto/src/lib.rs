@@ -1,0 +1,2 @@
+//! placeholder while the protocol is written
+#![no_std]
