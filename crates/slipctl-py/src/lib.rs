@@ -3,7 +3,11 @@
 
 use pyo3::prelude::*;
 
+mod proto;
+
 #[pymodule]
-fn _slipctl(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+fn _slipctl(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    proto::register(m)?;
     Ok(())
 }
