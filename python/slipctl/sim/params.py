@@ -1,0 +1,136 @@
+"""Every number of the simulated vehicle and world, in one place, with its reason.
+
+Values marked *Table I* come from the paper. Everything else the paper does not
+give; each field says why it has the value it has. SI units throughout, every
+torque and speed at the wheel shaft.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """One wheel's DC gear motor, seen at the wheel shaft.
+
+    The prototype's motors are not specified. These describe a ~10 W gear motor:
+    stall torque well above what one wheel can transmit at μ = 0.4 (≈1 N·m), so
+    the vehicle is friction-limited as the paper's slip results need, and a
+    no-load speed 2.6× the running speed so 0.25 m/s leaves torque headroom.
+    """
+
+    # Torque at zero speed; also the controller's per-wheel torque limit.
+    stall_torque_nm: float = 4.0
+    # 10 rad/s · 0.066 m = 0.66 m/s free-running ground speed.
+    no_load_speed_rad_s: float = 10.0
+    # Rotor inertia of a small DC motor (~1 g·cm² = 1e-7 … 1e-5 kg·m²).
+    rotor_inertia_kg_m2: float = 1.0e-6
+    # Gear ratio motor turns / wheel turns: 800 rad/s motor no-load speed.
+    gear_ratio: float = 80.0
+
+    @property
+    def reflected_inertia_kg_m2(self) -> float:
+        """Rotor inertia as the wheel shaft feels it (J·k²)."""
+        return self.rotor_inertia_kg_m2 * self.gear_ratio**2
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """The two-body, three-axle side view of the paper's seven-wheel vehicle."""
+
+    # Table I: wheel diameter 132 mm.
+    wheel_radius_m: float = 0.066
+    # Table I "Length front 195 mm": hub-to-hub, middle axle to front axle.
+    # Read as hub spacing because 195 + 400 + 132 = 727 mm ≈ the 750 mm prototype.
+    front_link_m: float = 0.195
+    # Table I "Length rear 400 mm": hub-to-hub, middle axle to rear axle.
+    rear_link_m: float = 0.400
+    # Table I body weights. They include the wheels; wheel masses are taken out
+    # of the bodies so that the vehicle still weighs 21.6 kg.
+    front_body_mass_kg: float = 7.8
+    rear_body_mass_kg: float = 13.8
+    # Table I: front centre of gravity "on the front wheel" (at the front hub).
+    front_cog_from_front_hub_m: float = 0.0
+    # Table I: rear centre of gravity 105 mm from the middle toward the rear hub.
+    rear_cog_behind_middle_m: float = 0.105
+    # Not given: a 132 mm omni-wheel with twelve rollers, ~0.4 kg.
+    wheel_mass_kg: float = 0.4
+    # Not given: solid disc, 0.5·m·r²; the rollers sit at the rim so it is an
+    # underestimate, but the reflected rotor inertia (6.4e-3) dominates anyway.
+    wheel_inertia_kg_m2: float = 0.5 * 0.4 * 0.066**2
+    # Not given: the bodies as uniform boxes about their centres of gravity,
+    # front 0.20×0.10 m, rear 0.50×0.15 m (the prototype is 750×540×520 mm).
+    front_body_inertia_kg_m2: float = 7.0 * (0.20**2 + 0.10**2) / 12.0
+    rear_body_inertia_kg_m2: float = 12.6 * (0.50**2 + 0.15**2) / 12.0
+    # Not given: the passive pitch joint sits on the middle axle. Eq. (2) names
+    # one link angle θb from the middle wheel to the front wheel, which is the
+    # front body turning about the middle hub.
+    # Relative pitch, front body minus rear body, positive nose-up. +75° lets
+    # the front hub rise 0.188 m (0.195·sin 75°), past the paper's 182 mm step;
+    # −30° keeps the front from folding under on a step down.
+    joint_min_rad: float = math.radians(-30.0)
+    joint_max_rad: float = math.radians(75.0)
+    # Wheels per axle: 1 and 3 on the front axle, 4 alone, 5 and 7 on the rear.
+    # Lateral wheels 2 and 6 roll freely in x on their rollers: their mass is in
+    # the bodies, they carry no x traction and are not ground contacts here.
+    wheels_front: int = 2
+    wheels_middle: int = 1
+    wheels_rear: int = 2
+    motor: MotorParams = field(default_factory=MotorParams)
+
+    @property
+    def total_mass_kg(self) -> float:
+        return self.front_body_mass_kg + self.rear_body_mass_kg
+
+    def with_changes(self, **changes: object) -> VehicleParams:
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    """Gravity, contact and solver settings."""
+
+    gravity_m_s2: float = 9.81
+    # Table I: static and dynamic friction coefficients.
+    mu_static: float = 0.4
+    mu_dynamic: float = 0.3
+    # A contact whose material slip speed is below this sticks (μ_s), above it
+    # slides (μ_d). 5 mm/s is 2 % of the running speed and ten times the
+    # residual tangential speed the solver leaves on a sticking contact
+    # (tests/test_sim_physics.py measures both).
+    stick_slip_threshold_m_s: float = 0.005
+    # Wheels on floors: no bounce.
+    elasticity: float = 0.0
+    # Solver iterations per physics step; the substep convergence test checks
+    # that results do not move when this and the substeps are raised.
+    solver_iterations: int = 20
+    # Chipmunk's default overlap allowance (0.1 m) is far too large for a
+    # 66 mm wheel; 0.5 mm keeps the hub height error below 1 % of r.
+    collision_slop_m: float = 0.0005
+    # Control period of the paper's PID loop (1 kHz) and physics substeps per
+    # control tick, chosen by tests/test_sim_convergence.py.
+    control_period_s: float = 0.001
+    substeps: int = 2
+
+    @property
+    def physics_dt_s(self) -> float:
+        return self.control_period_s / self.substeps
+
+    def with_changes(self, **changes: object) -> WorldParams:
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """What the robot's sensors add to the truth. Defaults: ideal sensors."""
+
+    # Encoder at the motor: counts per motor turn (0 = unquantised).
+    encoder_counts_per_rev: int = 0
+    # White noise on each measured wheel speed [rad/s, 1σ].
+    omega_noise_rad_s: float = 0.0
+    # Potentiometer and tilt-meter noise [rad, 1σ] and quantisation [rad].
+    angle_noise_rad: float = 0.0
+    angle_quantum_rad: float = 0.0
+    seed: int = 0

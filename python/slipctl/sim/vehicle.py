@@ -1,0 +1,250 @@
+"""The pymunk side view of the vehicle: two bodies, a passive pitch joint, three axles.
+
+Bodies: the rear body carries the middle and rear axles, the front body the front
+axle; the front body turns about the middle hub on the passive pitch joint
+(PivotJoint + RotaryLimitJoint). Each axle is a circle body on a PivotJoint.
+Only the wheels touch the terrain (the frames ride above the hubs).
+
+Motors are explicit torques on the wheel body with the reaction on the body
+that carries the motor, limited by the DC speed–torque line of each wheel's own
+motor; the reflected rotor inertia is added to the wheel's moment (pymunk's
+SimpleMotor would be an ideal speed servo, which is not what the robot has).
+
+Friction: pymunk has one coefficient per shape. Each contact's coefficient is
+set every physics step in ``pre_solve`` from the slip speed of the wheel's
+material point at the contact: below ``stick_slip_threshold_m_s`` the static
+coefficient, above it the dynamic one. Contact forces are the solver's impulses
+(``post_solve``, ``Arbiter.total_impulse``) divided by the step, split along the
+contact normal and tangent.
+
+Sign conventions: pymunk angles are counter-clockwise, so a wheel rolling
+forward (+x) turns clockwise. ``*_fwd`` quantities are "forward positive":
+ω_fwd = −ω_pymunk, and a forward drive torque is applied as −τ on the wheel.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import pymunk
+
+from slipctl.sim.params import VehicleParams, WorldParams
+from slipctl.sim.terrain import FLOOR_HALF_LENGTH_M, Obstacle
+
+AXLES = ("front", "middle", "rear")
+_GROUND_TYPE = 1
+_WHEEL_TYPE_BASE = 10
+# Hubs start this far above their resting height so that the first contact is
+# resolved without an initial overlap kick.
+_DROP_M = 0.0005
+
+
+@dataclass
+class ContactSums:
+    """Contact forces on one wheel, summed over its contacts, for one physics step."""
+
+    normal_n: float = 0.0
+    tangential_n: float = 0.0
+    # Surface tangent angle of the contact carrying the largest normal force.
+    gamma_rad: float = 0.0
+    best_normal_n: float = -1.0
+    contacts: int = 0
+
+    def clear(self) -> None:
+        self.normal_n = 0.0
+        self.tangential_n = 0.0
+        self.best_normal_n = -1.0
+        self.contacts = 0
+
+
+@dataclass
+class Axle:
+    """One wheel axle: its pymunk body, its chassis and the wheels it stands for."""
+
+    name: str
+    body: pymunk.Body
+    chassis: pymunk.Body
+    wheels: int
+    contact: ContactSums = field(default_factory=ContactSums)
+    # Surface angle last seen under this wheel (kept while it is in the air).
+    gamma_rad: float = 0.0
+
+    @property
+    def omega_rel_fwd_rad_s(self) -> float:
+        """Spin relative to its chassis, forward positive (what the encoder sees)."""
+        return -(self.body.angular_velocity - self.chassis.angular_velocity)
+
+    @property
+    def omega_abs_fwd_rad_s(self) -> float:
+        """Spin in the world frame, forward positive (what rolling relates to)."""
+        return -self.body.angular_velocity
+
+
+class VehicleWorld:
+    """Terrain, vehicle and the physics step."""
+
+    def __init__(
+        self,
+        vehicle: VehicleParams,
+        world: WorldParams,
+        obstacle: Obstacle,
+        middle_x_m: float = 0.0,
+    ) -> None:
+        self.vehicle = vehicle
+        self.world = world
+        self.obstacle = obstacle
+        self.space = pymunk.Space()
+        self.space.gravity = (0.0, -world.gravity_m_s2)
+        self.space.iterations = world.solver_iterations
+        self.space.collision_slop = world.collision_slop_m
+        self.time_s = 0.0
+        self._build_terrain(obstacle)
+        self._build_vehicle(middle_x_m)
+        self._contact_dt_s = world.physics_dt_s
+        for i, axle in enumerate(self.axles):
+            self.space.on_collision(
+                _WHEEL_TYPE_BASE + i,
+                _GROUND_TYPE,
+                pre_solve=self._pre_solve,
+                post_solve=self._post_solve,
+                data=axle,
+            )
+
+    # -- construction -----------------------------------------------------------------
+
+    def _build_terrain(self, obstacle: Obstacle) -> None:
+        static = self.space.static_body
+        floor = pymunk.Segment(static, (-FLOOR_HALF_LENGTH_M, 0.0), (FLOOR_HALF_LENGTH_M, 0.0), 0.0)
+        shapes: list[pymunk.Shape] = [floor]
+        polygon = obstacle.polygon()
+        if polygon:
+            shapes.append(pymunk.Poly(static, polygon))
+        for shape in shapes:
+            shape.friction = 1.0  # the product with the wheel's is overridden per contact
+            shape.elasticity = self.world.elasticity
+            shape.collision_type = _GROUND_TYPE
+        self.space.add(*shapes)
+
+    def _build_vehicle(self, middle_x_m: float) -> None:
+        p = self.vehicle
+        r = p.wheel_radius_m
+        y = r + _DROP_M
+        middle = (middle_x_m, y)
+        front = (middle_x_m + p.front_link_m, y)
+        rear = (middle_x_m - p.rear_link_m, y)
+
+        front_mass = p.front_body_mass_kg - p.wheels_front * p.wheel_mass_kg
+        rear_mass = p.rear_body_mass_kg - (p.wheels_middle + p.wheels_rear) * p.wheel_mass_kg
+        self.front_body = pymunk.Body(front_mass, p.front_body_inertia_kg_m2)
+        self.front_body.position = (front[0] - p.front_cog_from_front_hub_m, y)
+        self.rear_body = pymunk.Body(rear_mass, p.rear_body_inertia_kg_m2)
+        self.rear_body.position = (middle_x_m - p.rear_cog_behind_middle_m, y)
+        self.space.add(self.front_body, self.rear_body)
+
+        no_self_collision = pymunk.ShapeFilter(group=1)
+        wheel_moment = p.wheel_inertia_kg_m2 + p.motor.reflected_inertia_kg_m2
+        self.axles: list[Axle] = []
+        for i, (name, hub, chassis, wheels) in enumerate(
+            (
+                ("front", front, self.front_body, p.wheels_front),
+                ("middle", middle, self.rear_body, p.wheels_middle),
+                ("rear", rear, self.rear_body, p.wheels_rear),
+            )
+        ):
+            body = pymunk.Body(wheels * p.wheel_mass_kg, wheels * wheel_moment)
+            body.position = hub
+            shape = pymunk.Circle(body, r)
+            shape.friction = 1.0
+            shape.elasticity = self.world.elasticity
+            shape.collision_type = _WHEEL_TYPE_BASE + i
+            shape.filter = no_self_collision
+            pivot = pymunk.PivotJoint(chassis, body, hub)
+            pivot.collide_bodies = False
+            self.space.add(body, shape, pivot)
+            self.axles.append(Axle(name, body, chassis, wheels))
+
+        joint = pymunk.PivotJoint(self.rear_body, self.front_body, middle)
+        joint.collide_bodies = False
+        limit = pymunk.RotaryLimitJoint(
+            self.rear_body, self.front_body, p.joint_min_rad, p.joint_max_rad
+        )
+        self.space.add(joint, limit)
+        self.front, self.middle, self.rear = self.axles
+
+    # -- contacts -------------------------------------------------------------------
+
+    def _pre_solve(self, arbiter: pymunk.Arbiter, space: pymunk.Space, axle: Axle) -> None:
+        # Slip of the wheel's material point at the contact, p = hub + r·n
+        # (n points from the wheel into the ground).
+        body = axle.body
+        nx, ny = arbiter.normal
+        w = body.angular_velocity
+        r = self.vehicle.wheel_radius_m
+        vx, vy = body.velocity
+        px = vx - w * r * ny
+        py = vy + w * r * nx
+        vn = px * nx + py * ny
+        slip = math.hypot(px - vn * nx, py - vn * ny)
+        world = self.world
+        arbiter.friction = (
+            world.mu_static if slip < world.stick_slip_threshold_m_s else world.mu_dynamic
+        )
+
+    def _post_solve(self, arbiter: pymunk.Arbiter, space: pymunk.Space, axle: Axle) -> None:
+        jx, jy = arbiter.total_impulse  # impulse on the wheel
+        nx, ny = arbiter.normal
+        dt = self._contact_dt_s
+        normal = -(jx * nx + jy * ny) / dt
+        # Forward tangent: the outward normal (−n) turned clockwise by 90°.
+        tx, ty = -ny, nx
+        c = axle.contact
+        c.normal_n += normal
+        c.tangential_n += (jx * tx + jy * ty) / dt
+        c.contacts += 1
+        if normal > c.best_normal_n:
+            c.best_normal_n = normal
+            c.gamma_rad = math.atan2(ty, tx)
+
+    # -- stepping -------------------------------------------------------------------
+
+    def step(self, tau_fwd_axle_nm: tuple[float, float, float], dt_s: float) -> None:
+        """One physics step with forward drive torques on the three axles.
+
+        The torques must already respect the motors' limits; the caller
+        re-evaluates them each step from the current speeds.
+        """
+        for axle, tau in zip(self.axles, tau_fwd_axle_nm, strict=True):
+            axle.contact.clear()
+            axle.body.torque = -tau
+            axle.chassis.torque += tau
+        self._contact_dt_s = dt_s
+        self.space.step(dt_s)
+        self.time_s += dt_s
+        for axle in self.axles:
+            if axle.contact.contacts:
+                axle.gamma_rad = axle.contact.gamma_rad
+
+    # -- state ----------------------------------------------------------------------
+
+    @property
+    def pitch_joint_rad(self) -> float:
+        """Front body relative to rear body, nose-up positive (the potentiometer)."""
+        return self.front_body.angle - self.rear_body.angle
+
+    @property
+    def tilt_rad(self) -> float:
+        """Rear body pitch in the world, nose-up positive (the tilt meter)."""
+        return self.rear_body.angle
+
+    def hub(self, axle: Axle) -> tuple[float, float]:
+        x, y = axle.body.position
+        return (x, y)
+
+    def energy_j(self) -> float:
+        """Kinetic plus potential energy of every body."""
+        g = self.world.gravity_m_s2
+        total = 0.0
+        for body in (self.front_body, self.rear_body, *(a.body for a in self.axles)):
+            total += body.kinetic_energy + body.mass * g * body.position.y
+        return total
