@@ -1,2 +1,43 @@
-//! placeholder while the core is written
+//! # slipctl-core
+//!
+//! The 1 kHz control step of plural-wheel traction control by slip estimation
+//! (Chugo, Kawabata, Kaetsu, Asama, Mishima, "Plural Wheels Control based on Slip
+//! Estimation"), for a motor-board MCU: `#![no_std]`, no allocator, no `unsafe`,
+//! `f32` throughout.
+//!
+//! One step, every control period:
+//!
+//! 1. [`kinematics`]: body velocity command → wheel speed references through the
+//!    body-configuration Jacobian of eq. (1)–(2);
+//! 2. [`pid`]: one velocity PID per wheel → control traction τ_i;
+//! 3. [`slip`]: compare every wheel's over-speed and drive torque with the mean of
+//!    the others (eq. 3–5) → slip coefficients c_i (eq. 6);
+//! 4. [`controller`]: scale every torque by c = min c_i (eq. 7).
+//!
+//! The printed signs of eq. (3)–(6) contradict the paper's text; this crate follows
+//! the consistent reading written down in the project's `docs/control-law.md`.
+//!
+//! Configuration is validated once, by [`ControllerConfig::try_build`]; after that
+//! [`Controller::step`] cannot fail, allocate or panic.
 #![no_std]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod config;
+pub mod controller;
+pub mod error;
+pub mod kinematics;
+pub mod pid;
+pub mod slip;
+pub mod status;
+
+pub use config::{ControllerConfig, KinematicsMode, SlipMode};
+pub use controller::{Controller, Inputs, Outputs};
+pub use error::{ConfigError, SlipError};
+pub use kinematics::{BodyConfiguration, BodyTwist, WheelGeometry, XFactor, YawArm};
+pub use pid::{PidGains, PidTerms};
+pub use slip::{SlipParams, SlipSummary};
+pub use status::Status;
+
+/// Number of wheels of the paper's vehicle (Fig. 5): the default configuration.
+pub const PAPER_WHEELS: usize = 7;

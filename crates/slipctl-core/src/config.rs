@@ -1,0 +1,240 @@
+//! The controller's configuration, validated once by [`ControllerConfig::try_build`].
+//!
+//! [`ControllerConfig::paper`] is the project's single source of default values:
+//! the Python bindings, the TOML loader and the simulator all start from it.
+//! Values from the paper's Table I are marked so; every other value is a choice,
+//! with its reason beside it.
+
+use crate::controller::Controller;
+use crate::error::ConfigError;
+use crate::kinematics::{WheelGeometry, PAPER_LAYOUT};
+use crate::pid::PidGains;
+use crate::slip::SlipParams;
+
+/// Whether the slip coordination acts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SlipMode {
+    /// The paper's proposed scheme: τ_out = c·τ with c = min c_i.
+    Proposed,
+    /// The paper's "standard" PID: c ≡ 1. The estimator still runs, so its flags
+    /// and c_i are reported, but nothing is scaled.
+    Standard,
+}
+
+/// Which kinematics turn the body command into wheel references.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KinematicsMode {
+    /// The body-configuration Jacobian of eq. (2) at the measured θa, θb, α.
+    Body,
+    /// The undeformed Jacobian (θa = θb = α = 0): a controller "which doesn't
+    /// consider the body shape", the baseline of the paper's experiment.
+    Fixed,
+}
+
+/// Everything the controller needs, for `N` wheels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerConfig<const N: usize> {
+    /// Control period [s]. The paper's controller runs at 1 kHz.
+    pub period_s: f32,
+    /// Wheel radius r [m] (Table I: 132 mm diameter).
+    pub wheel_radius_m: f32,
+    /// Motor turns per wheel turn (the paper's 1/k). The control law works at the
+    /// wheel shaft; this converts at the motor boundary only
+    /// ([`ControllerConfig::motor_speed_rad_s`], [`ControllerConfig::motor_torque_nm`]).
+    pub gear_ratio: f32,
+    /// Yaw arm R1 of the lateral wheels [m].
+    pub r1_m: f32,
+    /// Yaw arm R2 of the front and rear pairs [m].
+    pub r2_m: f32,
+    /// The rows of eq. (2), one per wheel.
+    pub layout: [WheelGeometry; N],
+    /// The per-wheel velocity PID.
+    pub pid: PidGains,
+    /// Whether the PID integrators back-calculate toward the torque left after
+    /// the c scaling (see [`crate::pid`]).
+    pub integrator_sees_c: bool,
+    /// The slip estimator.
+    pub slip: SlipParams,
+    /// |cos| floor of the Jacobian's denominators, in (0, 1].
+    pub cos_floor: f32,
+    /// Whether c is applied.
+    pub slip_mode: SlipMode,
+    /// Which Jacobian is used.
+    pub kinematics_mode: KinematicsMode,
+}
+
+impl ControllerConfig<7> {
+    /// The paper's seven-wheel vehicle.
+    pub const fn paper() -> Self {
+        ControllerConfig {
+            period_s: 0.001,
+            // Table I: wheel diameter 132 mm.
+            wheel_radius_m: 0.066,
+            // Not in the paper. 50:1 puts 0.25 m/s (3.79 rad/s at the wheel) at
+            // 1 810 rpm at the motor, mid-range for a small DC gearmotor.
+            gear_ratio: 50.0,
+            // Not in the paper. R1: the lateral wheels sit about as far from the yaw
+            // axis as the front and rear axles (Table I spacings 255 and 215 mm,
+            // mean 235 mm). R2: half the 540 mm width less 50 mm for the wheel.
+            r1_m: 0.235,
+            r2_m: 0.22,
+            layout: PAPER_LAYOUT,
+            pid: PidGains {
+                // Chosen for the standard controller on flat ground by the
+                // simulator's documented criterion (docs/simulator.md).
+                kp: 1.0,
+                ki: 10.0,
+                kd: 0.0,
+                d_filter_s: 0.005,
+                // Not in the paper. 3 N·m at the wheel is about 2.5× the static
+                // friction torque of a wheel carrying a fifth of 22 kg at μ 0.4
+                // (0.4·43 N·0.066 m = 1.14 N·m): the motors can make a wheel slip,
+                // which is the situation the scheme is for.
+                tau_limit_nm: 3.0,
+                // 50 periods: slow enough that one noisy c does not empty the
+                // integrator, fast enough to act within a wheel's slip event.
+                tracking_time_s: 0.05,
+            },
+            // The paper does not say; its integrators are left alone.
+            integrator_sees_c: false,
+            slip: SlipParams {
+                // 0.05 rad/s at the wheel is 3.3 mm/s at the ground: below that a
+                // wheel has no meaningful drive direction.
+                active_min_rad_s: 0.05,
+                // The paper scales by c with no floor.
+                c_floor: 0.0,
+            },
+            // cos 84.3°: past that the vehicle is folded beyond any step it can climb.
+            cos_floor: 0.1,
+            slip_mode: SlipMode::Proposed,
+            kinematics_mode: KinematicsMode::Body,
+        }
+    }
+}
+
+impl Default for ControllerConfig<7> {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+fn check(
+    field: &'static str,
+    value: f32,
+    requirement: &'static str,
+    ok: impl Fn(f32) -> bool,
+) -> Result<(), ConfigError> {
+    if value.is_finite() && ok(value) {
+        Ok(())
+    } else {
+        Err(ConfigError {
+            field,
+            requirement,
+            value,
+        })
+    }
+}
+
+impl<const N: usize> ControllerConfig<N> {
+    /// Checks every field; the error names the first one at fault (with the same
+    /// name as its TOML key and Python keyword).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check("period_s", self.period_s, "finite and in (0, 1]", |v| {
+            v > 0.0 && v <= 1.0
+        })?;
+        check(
+            "wheel_radius_m",
+            self.wheel_radius_m,
+            "finite and > 0",
+            |v| v > 0.0,
+        )?;
+        check("gear_ratio", self.gear_ratio, "finite and > 0", |v| v > 0.0)?;
+        check("r1_m", self.r1_m, "finite and >= 0", |v| v >= 0.0)?;
+        check("r2_m", self.r2_m, "finite and >= 0", |v| v >= 0.0)?;
+        let g = &self.pid;
+        check("kp", g.kp, "finite and >= 0", |v| v >= 0.0)?;
+        check("ki", g.ki, "finite and >= 0", |v| v >= 0.0)?;
+        check("kd", g.kd, "finite and >= 0", |v| v >= 0.0)?;
+        check("d_filter_s", g.d_filter_s, "finite and >= 0", |v| v >= 0.0)?;
+        check("tau_limit_nm", g.tau_limit_nm, "finite and > 0", |v| {
+            v > 0.0
+        })?;
+        check(
+            "tracking_time_s",
+            g.tracking_time_s,
+            "finite and >= period_s",
+            |v| v >= self.period_s,
+        )?;
+        check(
+            "active_min_rad_s",
+            self.slip.active_min_rad_s,
+            "finite and >= 0",
+            |v| v >= 0.0,
+        )?;
+        check("c_floor", self.slip.c_floor, "in [0, 1]", |v| {
+            (0.0..=1.0).contains(&v)
+        })?;
+        check("cos_floor", self.cos_floor, "in (0, 1]", |v| {
+            v > 0.0 && v <= 1.0
+        })?;
+        for w in &self.layout {
+            check("layout.x_sign", w.x_sign, "-1, 0 or 1", |v| {
+                v == -1.0 || v == 0.0 || v == 1.0
+            })?;
+            check("layout.y_coef", w.y_coef, "finite", |_| true)?;
+        }
+        Ok(())
+    }
+
+    /// Validates the configuration and builds a controller at rest.
+    pub fn try_build(&self) -> Result<Controller<N>, ConfigError> {
+        self.validate()?;
+        Ok(Controller::from_valid(*self))
+    }
+
+    /// Motor-side speed [rad/s] of a wheel-shaft speed.
+    pub fn motor_speed_rad_s(&self, wheel_rad_s: f32) -> f32 {
+        wheel_rad_s * self.gear_ratio
+    }
+
+    /// Motor-side torque [N·m] that gives a wheel-shaft torque (losses ignored).
+    pub fn motor_torque_nm(&self, wheel_nm: f32) -> f32 {
+        wheel_nm / self.gear_ratio
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_defaults_are_valid() {
+        assert!(ControllerConfig::paper().validate().is_ok());
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let mut c = ControllerConfig::paper();
+        c.pid.kp = -1.0;
+        assert_eq!(c.validate().unwrap_err().field, "kp");
+        let mut c = ControllerConfig::paper();
+        c.period_s = f32::NAN;
+        assert_eq!(c.validate().unwrap_err().field, "period_s");
+        let mut c = ControllerConfig::paper();
+        c.pid.tracking_time_s = 0.0005; // shorter than the 1 ms period
+        assert_eq!(c.validate().unwrap_err().field, "tracking_time_s");
+        let mut c = ControllerConfig::paper();
+        c.slip.c_floor = 1.5;
+        assert_eq!(c.validate().unwrap_err().field, "c_floor");
+        let mut c = ControllerConfig::paper();
+        c.cos_floor = 0.0;
+        assert_eq!(c.validate().unwrap_err().field, "cos_floor");
+    }
+
+    #[test]
+    fn gear_ratio_converts_at_the_motor() {
+        let c = ControllerConfig::paper();
+        assert_eq!(c.motor_speed_rad_s(2.0), 100.0);
+        assert_eq!(c.motor_torque_nm(3.0), 0.06);
+    }
+}

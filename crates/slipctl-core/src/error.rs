@@ -1,0 +1,64 @@
+//! Errors: configuration is validated once and slice inputs are checked; the
+//! control step itself has no error path.
+
+use core::fmt;
+
+/// A configuration value that cannot be used, naming the field at fault.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConfigError {
+    /// The configuration field (the same name as the TOML key and the Python keyword).
+    pub field: &'static str,
+    /// What the field must be.
+    pub requirement: &'static str,
+    /// The value that was given.
+    pub value: f32,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "invalid `{}`: must be {} (got {})",
+            self.field, self.requirement, self.value
+        )
+    }
+}
+
+/// Why [`crate::slip::estimate`] refused its slices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SlipError {
+    /// A slice's length differs from `omega_ref`'s.
+    LengthMismatch {
+        /// The argument whose length differs.
+        field: &'static str,
+        /// Its length.
+        len: usize,
+        /// The length of `omega_ref`.
+        expected: usize,
+    },
+    /// An input value is NaN or infinite.
+    NonFinite {
+        /// The argument holding it.
+        field: &'static str,
+        /// Its index.
+        index: usize,
+    },
+}
+
+impl fmt::Display for SlipError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SlipError::LengthMismatch {
+                field,
+                len,
+                expected,
+            } => write!(
+                f,
+                "`{field}` has {len} values but `omega_ref` has {expected}"
+            ),
+            SlipError::NonFinite { field, index } => {
+                write!(f, "`{field}[{index}]` is not finite")
+            }
+        }
+    }
+}

@@ -1,0 +1,291 @@
+//! Body velocity → wheel speed references through the body-configuration
+//! Jacobian, eq. (1)–(2) of the paper.
+//!
+//! Eq. (2) prints `J⁺ = 1/(k r) · M(θa, θb, α)`. Here `M` is the bracketed 7×3
+//! matrix and the reference is computed at the **wheel shaft**:
+//! `ω_ref = M · Ẋ / r` [rad/s]. The paper's `k` maps wheel turns to actuator
+//! turns; this crate keeps every speed and torque at the wheel shaft and applies
+//! the gear ratio only at the motor boundary (see
+//! [`crate::ControllerConfig::gear_ratio`]), so the control law never depends on
+//! how the motor is geared.
+//!
+//! The two factors of eq. (2) divide by `cos(α−θb)` and `cos(θa+θb)`, which vanish
+//! at 90°. Every configuration the vehicle can take keeps those angles well inside
+//! ±90°, so the denominators are positive; below `cos_floor` (including any
+//! negative value, which only a bad sensor can give) the denominator is held at
+//! `+cos_floor` and the step raises [`crate::Status::KINEMATICS_SATURATED`]. The
+//! references stay finite and never flip sign across 90°.
+
+/// Which configuration-dependent factor multiplies a wheel's x column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum XFactor {
+    /// The wheel does not drive along x (lateral wheels 2 and 6).
+    None,
+    /// Factor 1 (the middle wheel 4, on the yaw axis).
+    Unit,
+    /// `cos θb / cos(α − θb)` (the front pair, wheels 1 and 3).
+    Front,
+    /// `cos(α − (θa + θb)) / cos(θa + θb)` (the rear pair, wheels 5 and 7).
+    Rear,
+}
+
+/// Which arm multiplies a wheel's yaw column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum YawArm {
+    /// No yaw contribution (the middle wheel).
+    None,
+    /// `R1` (the lateral wheels 2 and 6).
+    R1,
+    /// `R2` (the front and rear pairs).
+    R2,
+}
+
+/// One row of eq. (2): how a wheel's speed reference depends on the body motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WheelGeometry {
+    /// Sign of the x column: +1, −1 for a mirror-mounted wheel, 0 for none.
+    pub x_sign: f32,
+    /// The configuration factor of the x column.
+    pub x_factor: XFactor,
+    /// The y column: +1, −1 or 0.
+    pub y_coef: f32,
+    /// The yaw column's arm.
+    pub yaw_arm: YawArm,
+}
+
+impl WheelGeometry {
+    const fn new(x_sign: f32, x_factor: XFactor, y_coef: f32, yaw_arm: YawArm) -> Self {
+        WheelGeometry {
+            x_sign,
+            x_factor,
+            y_coef,
+            yaw_arm,
+        }
+    }
+}
+
+/// The seven wheels of the paper's vehicle, rows of eq. (2) in wheel order 1..7.
+pub const PAPER_LAYOUT: [WheelGeometry; 7] = [
+    WheelGeometry::new(1.0, XFactor::Front, 0.0, YawArm::R2),
+    WheelGeometry::new(0.0, XFactor::None, -1.0, YawArm::R1),
+    WheelGeometry::new(-1.0, XFactor::Front, 0.0, YawArm::R2),
+    WheelGeometry::new(1.0, XFactor::Unit, 0.0, YawArm::None),
+    WheelGeometry::new(1.0, XFactor::Rear, 0.0, YawArm::R2),
+    WheelGeometry::new(0.0, XFactor::None, 1.0, YawArm::R1),
+    WheelGeometry::new(-1.0, XFactor::Rear, 0.0, YawArm::R2),
+];
+
+/// The measured body configuration that eq. (2) depends on.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BodyConfiguration {
+    /// Passive joint angle θa [rad] (potentiometer).
+    pub theta_a_rad: f32,
+    /// Passive joint angle θb [rad] (potentiometer).
+    pub theta_b_rad: f32,
+    /// Incline α being climbed [rad] (tilt meters).
+    pub alpha_rad: f32,
+}
+
+/// The body velocity command Ẋ = [ẋ, ẏ, θ̇].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BodyTwist {
+    /// Forward speed ẋ [m/s].
+    pub vx_m_s: f32,
+    /// Lateral speed ẏ [m/s].
+    pub vy_m_s: f32,
+    /// Yaw rate θ̇ [rad/s].
+    pub yaw_rate_rad_s: f32,
+}
+
+/// The two configuration factors of eq. (2), guarded against vanishing cosines.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Factors {
+    /// `cos θb / cos(α − θb)`.
+    pub front: f32,
+    /// `cos(α − (θa + θb)) / cos(θa + θb)`.
+    pub rear: f32,
+    /// Whether a denominator was held at `cos_floor`.
+    pub saturated: bool,
+}
+
+/// `num / den` with `den` held at or above `cos_floor`.
+fn guarded_ratio(num: f32, den: f32, cos_floor: f32) -> (f32, bool) {
+    if den >= cos_floor {
+        (num / den, false)
+    } else {
+        (num / cos_floor, true)
+    }
+}
+
+impl Factors {
+    /// Evaluates the factors at `body`. `cos_floor` must be in (0, 1]; the
+    /// configuration builder guarantees it for the controller.
+    pub fn at(body: &BodyConfiguration, cos_floor: f32) -> Self {
+        let BodyConfiguration {
+            theta_a_rad: a,
+            theta_b_rad: b,
+            alpha_rad: alpha,
+        } = *body;
+        let (front, sat_f) = guarded_ratio(libm::cosf(b), libm::cosf(alpha - b), cos_floor);
+        let (rear, sat_r) =
+            guarded_ratio(libm::cosf(alpha - (a + b)), libm::cosf(a + b), cos_floor);
+        Factors {
+            front,
+            rear,
+            saturated: sat_f || sat_r,
+        }
+    }
+
+    /// The factors with the body undeformed (θa = θb = α = 0): both are 1. This is
+    /// the "fixed kinematics" of a controller that ignores the body shape.
+    pub const UNDEFORMED: Factors = Factors {
+        front: 1.0,
+        rear: 1.0,
+        saturated: false,
+    };
+}
+
+impl WheelGeometry {
+    /// This wheel's row of the bracketed matrix of eq. (2): `[x, y, yaw]`.
+    pub fn row(&self, factors: &Factors, r1_m: f32, r2_m: f32) -> [f32; 3] {
+        let x = match self.x_factor {
+            XFactor::None => 0.0,
+            XFactor::Unit => self.x_sign,
+            XFactor::Front => self.x_sign * factors.front,
+            XFactor::Rear => self.x_sign * factors.rear,
+        };
+        let yaw = match self.yaw_arm {
+            YawArm::None => 0.0,
+            YawArm::R1 => r1_m,
+            YawArm::R2 => r2_m,
+        };
+        [x, self.y_coef, yaw]
+    }
+
+    /// This wheel's speed reference at the wheel shaft, `row · Ẋ / r` [rad/s].
+    pub fn omega_ref_rad_s(
+        &self,
+        factors: &Factors,
+        r1_m: f32,
+        r2_m: f32,
+        wheel_radius_m: f32,
+        twist: &BodyTwist,
+    ) -> f32 {
+        let [x, y, yaw] = self.row(factors, r1_m, r2_m);
+        (x * twist.vx_m_s + y * twist.vy_m_s + yaw * twist.yaw_rate_rad_s) / wheel_radius_m
+    }
+}
+
+/// The bracketed matrix of eq. (2) for a layout, without the 1/(k·r) factor.
+/// Returns the matrix and whether a factor saturated.
+pub fn jacobian<const N: usize>(
+    layout: &[WheelGeometry; N],
+    body: &BodyConfiguration,
+    r1_m: f32,
+    r2_m: f32,
+    cos_floor: f32,
+) -> ([[f32; 3]; N], bool) {
+    let factors = Factors::at(body, cos_floor);
+    let mut m = [[0.0; 3]; N];
+    for (row, wheel) in m.iter_mut().zip(layout) {
+        *row = wheel.row(&factors, r1_m, r2_m);
+    }
+    (m, factors.saturated)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const R1: f32 = 0.235;
+    const R2: f32 = 0.22;
+
+    fn close(a: f32, b: f32) -> bool {
+        libm::fabsf(a - b) <= 1e-6 * (1.0 + libm::fabsf(b))
+    }
+
+    #[test]
+    fn at_rest_every_x_wheel_is_plus_or_minus_one() {
+        let (m, sat) = jacobian(&PAPER_LAYOUT, &BodyConfiguration::default(), R1, R2, 0.05);
+        assert!(!sat);
+        let expected = [
+            [1.0, 0.0, R2],
+            [0.0, -1.0, R1],
+            [-1.0, 0.0, R2],
+            [1.0, 0.0, 0.0],
+            [1.0, 0.0, R2],
+            [0.0, 1.0, R1],
+            [-1.0, 0.0, R2],
+        ];
+        assert_eq!(m, expected);
+    }
+
+    #[test]
+    fn at_rest_references_are_vx_over_r() {
+        // ẋ = 0.25 m/s, r = 0.066 m: every x wheel turns at ±0.25/0.066 = ±3.787 879 rad/s.
+        let twist = BodyTwist {
+            vx_m_s: 0.25,
+            ..BodyTwist::default()
+        };
+        let f = Factors::at(&BodyConfiguration::default(), 0.05);
+        let w: [f32; 7] =
+            core::array::from_fn(|i| PAPER_LAYOUT[i].omega_ref_rad_s(&f, R1, R2, 0.066, &twist));
+        let v = 0.25 / 0.066;
+        let expected = [v, 0.0, -v, v, v, 0.0, -v];
+        for (a, b) in w.iter().zip(expected) {
+            assert!(close(*a, b), "{w:?}");
+        }
+    }
+
+    #[test]
+    fn climbing_configuration_matches_hand_values() {
+        // θa = 10°, θb = 20°, α = 30°:
+        // front = cos 20° / cos 10° = 0.939 692 6 / 0.984 807 8 = 0.954 188 8
+        // rear  = cos 0° / cos 30°  = 1 / 0.866 025 4          = 1.154 700 5
+        let deg = core::f32::consts::PI / 180.0;
+        let body = BodyConfiguration {
+            theta_a_rad: 10.0 * deg,
+            theta_b_rad: 20.0 * deg,
+            alpha_rad: 30.0 * deg,
+        };
+        let (m, sat) = jacobian(&PAPER_LAYOUT, &body, R1, R2, 0.05);
+        assert!(!sat);
+        assert!(close(m[0][0], 0.954_188_8), "{}", m[0][0]);
+        assert!(close(m[2][0], -0.954_188_8));
+        assert!(close(m[4][0], 1.154_700_5), "{}", m[4][0]);
+        assert!(close(m[6][0], -1.154_700_5));
+        assert_eq!(m[3], [1.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn vanishing_denominator_saturates_finite() {
+        // θa + θb = 90° makes cos(θa+θb) = 0: held at cos_floor = 0.05.
+        let half_pi = core::f32::consts::FRAC_PI_2;
+        let body = BodyConfiguration {
+            theta_a_rad: half_pi - 0.3,
+            theta_b_rad: 0.3,
+            alpha_rad: 0.0,
+        };
+        let f = Factors::at(&body, 0.05);
+        assert!(f.saturated);
+        assert!(f.rear.is_finite());
+        // numerator cos(−90°) ≈ 0 too, so only finiteness and the bound are certain:
+        assert!(libm::fabsf(f.rear) <= 1.0 / 0.05 + 1e-3);
+        // A front denominator at 90° (f32 cos gives −4.4e-8 there) with a non-zero
+        // numerator hits the bound exactly, with the sign of the numerator:
+        let body = BodyConfiguration {
+            theta_a_rad: 0.0,
+            theta_b_rad: 0.0,
+            alpha_rad: half_pi,
+        };
+        let f = Factors::at(&body, 0.05);
+        assert!(f.saturated);
+        assert!(close(f.front, 20.0), "{}", f.front);
+        // Past 90° (a bad sensor) the factor stays at the bound instead of flipping sign.
+        let body = BodyConfiguration {
+            alpha_rad: 2.0,
+            ..body
+        };
+        assert!(close(Factors::at(&body, 0.05).front, 20.0));
+    }
+}
