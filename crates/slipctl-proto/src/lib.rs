@@ -1,2 +1,156 @@
-//! placeholder while the protocol is written
+//! The wire protocol between the slipctl host (the 1 kHz control step) and its motor board.
+//!
+//! `no_std`, no allocation, no `unsafe`, no panics on any input. The normative description,
+//! with byte tables, scales, timing and fault rules, is `docs/protocol.md` in the repository;
+//! this crate is its reference implementation and `tests/golden/protocol_vectors.json` pins
+//! both to exact bytes.
+//!
+//! A wire frame is `COBS(payload ‖ crc32_le(payload)) ‖ 0x00`:
+//!
+//! * the payload starts with a message type byte ([`MSG_STATE`] or [`MSG_COMMAND`]) and the
+//!   protocol version ([`PROTOCOL_VERSION`]); every other field is little-endian;
+//! * the CRC is CRC-32/ISO-HDLC (the one `zlib.crc32` computes) over the payload;
+//! * COBS removes every 0x00 from the frame so that 0x00 marks frame ends and a receiver
+//!   resynchronises at the next 0x00 after any garbage.
+//!
+//! ```
+//! use slipctl_proto::{Accumulator, CommandFrame, FeedResult, Frame, CMD_ENABLE};
+//!
+//! let cmd = CommandFrame { seq: 7, flags: CMD_ENABLE, tau_nm: [0.5; 7] };
+//! let wire = cmd.to_wire().unwrap();
+//! let mut acc = Accumulator::new();
+//! match acc.feed(wire.as_bytes()) {
+//!     FeedResult::Frame { frame: Frame::Command(got), remaining } => {
+//!         assert_eq!(got, cmd);
+//!         assert!(remaining.is_empty());
+//!     }
+//!     _ => unreachable!(),
+//! }
+//! ```
 #![no_std]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+mod accumulator;
+mod error;
+mod fixed;
+mod frame;
+mod seq;
+
+pub use accumulator::{Accumulator, FeedResult, Frames};
+pub use error::{DecodeError, EncodeError, EncodeErrorKind};
+pub use fixed::{Scale, ANGLE, OMEGA, TAU};
+pub use frame::{
+    command_digest_of_payload, decode_frame, decode_payload, CommandFrame, Frame, StateFrame, Wire,
+};
+pub use seq::{seq_distance, seq_is_newer, seq_next, SeqEvent, SeqTracker, SEQ_RESYNC_AFTER};
+
+/// Number of driven wheels, in the paper's order 1..7 (index 0..6).
+pub const NUM_WHEELS: usize = 7;
+
+/// No encoded frame, trailing 0x00 delimiter included, is longer than this [bytes].
+pub const MAX_WIRE_LEN: usize = 64;
+
+/// Protocol version carried in byte 1 of every payload; a receiver rejects any other.
+pub const PROTOCOL_VERSION: u8 = 1;
+
+/// Message type of a state frame (board → host), payload byte 0.
+///
+/// The two type codes differ in 4 of 8 bits, and the two payloads have different lengths,
+/// so neither a corrupted type byte nor a truncated frame can turn one kind into the other.
+pub const MSG_STATE: u8 = 0x5A;
+/// Message type of a command frame (host → board), payload byte 0.
+pub const MSG_COMMAND: u8 = 0xC3;
+
+/// Bytes of CRC-32 appended to every payload (little-endian).
+pub const CRC_LEN: usize = 4;
+/// Payload length of a state frame, CRC excluded [bytes].
+pub const STATE_PAYLOAD_LEN: usize = 56;
+/// Payload length of a command frame, CRC excluded [bytes].
+pub const COMMAND_PAYLOAD_LEN: usize = 20;
+/// Encoded length of a state frame on the wire, COBS overhead and delimiter included [bytes].
+///
+/// COBS adds exactly one byte to any frame shorter than 254 bytes, so this is fixed.
+pub const STATE_WIRE_LEN: usize = STATE_PAYLOAD_LEN + CRC_LEN + 2;
+/// Encoded length of a command frame on the wire, COBS overhead and delimiter included [bytes].
+pub const COMMAND_WIRE_LEN: usize = COMMAND_PAYLOAD_LEN + CRC_LEN + 2;
+
+/// Command flag: drive the wheels with the frame's torques (the board arms after a run of
+/// [`ARM_RUN`] consecutive valid commands carrying it). Without it the board disarms at once.
+pub const CMD_ENABLE: u16 = 1 << 0;
+/// Command flag: clear the board's latched faults, `STATUS_COMM_LOST` and `STATUS_JUST_RESET`.
+pub const CMD_CLEAR_FAULT: u16 = 1 << 1;
+/// Every defined command flag; a command with any other bit set is rejected both ways.
+pub const CMD_FLAGS_ALL: u16 = CMD_ENABLE | CMD_CLEAR_FAULT;
+
+/// Status: the board is armed and applies commanded torques.
+pub const STATUS_ARMED: u16 = 1 << 0;
+/// Status (latched): the command watchdog expired; torque is zero until `CMD_CLEAR_FAULT`
+/// and a fresh run of valid commands.
+pub const STATUS_COMM_LOST: u16 = 1 << 1;
+/// Status: no new valid command this tick; the board holds the last torques (≤ 5 ms).
+pub const STATUS_WATCHDOG_HOLD: u16 = 1 << 2;
+/// Status: no valid command for more than 5 ms; torques ramp linearly to zero at 20 ms.
+pub const STATUS_WATCHDOG_RAMP: u16 = 1 << 3;
+/// Status: the board limited at least one commanded torque to its own limit this tick.
+pub const STATUS_TORQUE_CLAMPED: u16 = 1 << 4;
+/// Status (latched): the board has (re)booted since the last `CMD_CLEAR_FAULT`.
+pub const STATUS_JUST_RESET: u16 = 1 << 5;
+
+/// Fault bits 0..6: the motor driver of wheel `i` (index 0..6) reported a fault.
+pub const FAULT_DRIVER_WHEEL0: u16 = 1 << 0;
+/// Fault: the board over-temperature limit tripped.
+pub const FAULT_OVERTEMP: u16 = 1 << 8;
+/// Fault: the supply voltage fell below the board's limit.
+pub const FAULT_UNDERVOLTAGE: u16 = 1 << 9;
+/// Fault: the supply voltage rose above the board's limit.
+pub const FAULT_OVERVOLTAGE: u16 = 1 << 10;
+/// Fault: a wheel encoder or joint potentiometer is implausible.
+pub const FAULT_SENSOR: u16 = 1 << 11;
+/// Fault: a measurement did not fit its wire range and the board saturated it
+/// (see [`StateFrame::saturate_to_wire`]); the host must not trust that frame's values.
+pub const FAULT_MEAS_RANGE: u16 = 1 << 12;
+
+/// Watchdog: a board keeps the last torques this long without a valid command [ms].
+pub const WATCHDOG_HOLD_MS: u32 = 5;
+/// Watchdog: a board has ramped torque to zero and latches COMM_LOST at this age [ms].
+pub const WATCHDOG_ZERO_MS: u32 = 20;
+/// Consecutive valid in-sequence `CMD_ENABLE` commands a board needs before it arms.
+pub const ARM_RUN: u32 = 10;
+/// Consecutive missing or invalid state frames after which the host goes SAFE.
+pub const HOST_SAFE_AFTER: u32 = 5;
+/// Consecutive good in-sequence state frames the host needs before it may leave SAFE.
+pub const HOST_GOOD_RUN: u32 = 10;
+
+/// The CRC-32/ISO-HDLC engine (reflected poly 0xEDB88320, init and xorout 0xFFFFFFFF).
+pub(crate) const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+/// CRC-32/ISO-HDLC of `bytes`, equal to Python's `zlib.crc32(bytes)`.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    CRC32.checksum(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crc_is_zlib_crc32() {
+        // The CRC-32 check value of the catalogue, also zlib.crc32(b"123456789").
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        assert_eq!(crc32(b""), 0);
+    }
+
+    #[test]
+    fn frame_sizes_fit_the_limit() {
+        assert_eq!(STATE_WIRE_LEN, 62);
+        assert_eq!(COMMAND_WIRE_LEN, 26);
+        const { assert!(STATE_WIRE_LEN <= MAX_WIRE_LEN) };
+        const { assert!(COMMAND_WIRE_LEN <= MAX_WIRE_LEN) };
+    }
+
+    #[test]
+    fn type_codes_are_far_apart() {
+        assert!((MSG_STATE ^ MSG_COMMAND).count_ones() >= 4);
+    }
+}
