@@ -1,11 +1,44 @@
 """slipctl: plural-wheel traction control by slip estimation (Chugo et al.).
 
-The control law runs in the no_std Rust core; this package re-exports its
-Python bindings (the private native module ``slipctl._slipctl``) and holds the
-Python-side tools: the step-climbing simulator (``slipctl.sim``) and the
-serial hardware runner (``slipctl.hw``).
+The control law runs in the no_std Rust core (``crates/slipctl-core``); this
+package re-exports its Python bindings, the private native module
+``slipctl._slipctl``, and holds the Python-side tools: the wire protocol
+(``slipctl.proto``), the step-climbing simulator (``slipctl.sim``) and the serial
+hardware runner (``slipctl.hw``).
 """
 
-from slipctl._slipctl import __version__
+from slipctl._slipctl import (
+    NUM_WHEELS,
+    STATUS_KINEMATICS_SATURATED,
+    STATUS_NONFINITE_INPUT,
+    STATUS_NONPOSITIVE_MEAN,
+    STATUS_SLIP_DETECTED,
+    STATUS_TOO_FEW_ACTIVE,
+    STATUS_TORQUE_LIMITED,
+    STATUS_TORQUE_SCALED,
+    ConfigError,
+    Controller,
+    ControllerConfig,
+    StepResult,
+    __version__,
+    jacobian,
+    slip_coefficients,
+)
 
-__all__ = ["__version__"]
+__all__ = [
+    "NUM_WHEELS",
+    "STATUS_KINEMATICS_SATURATED",
+    "STATUS_NONFINITE_INPUT",
+    "STATUS_NONPOSITIVE_MEAN",
+    "STATUS_SLIP_DETECTED",
+    "STATUS_TOO_FEW_ACTIVE",
+    "STATUS_TORQUE_LIMITED",
+    "STATUS_TORQUE_SCALED",
+    "ConfigError",
+    "Controller",
+    "ControllerConfig",
+    "StepResult",
+    "__version__",
+    "jacobian",
+    "slip_coefficients",
+]

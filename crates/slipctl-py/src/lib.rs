@@ -1,13 +1,28 @@
-//! The native module `slipctl._slipctl`; the Python package `slipctl` re-exports it.
+//! The native module `slipctl._slipctl`; the Python package `slipctl` re-exports
+//! it. A thin layer: every rule lives in `slipctl-core` and `slipctl-proto`, and
+//! this crate only converts arguments and errors.
 #![deny(unsafe_code)]
 
 use pyo3::prelude::*;
 
+mod arrays;
+mod config;
+mod controller;
+mod error;
+mod functions;
 mod proto;
 
 #[pymodule]
 fn _slipctl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("NUM_WHEELS", slipctl_core::PAPER_WHEELS)?;
+    error::register(m)?;
+    m.add_class::<config::PyControllerConfig>()?;
+    m.add_class::<controller::PyController>()?;
+    m.add_class::<controller::StepResult>()?;
+    controller::register_status(m)?;
+    m.add_function(wrap_pyfunction!(functions::jacobian, m)?)?;
+    m.add_function(wrap_pyfunction!(functions::slip_coefficients, m)?)?;
     proto::register(m)?;
     Ok(())
 }

@@ -1,0 +1,256 @@
+//! `slipctl.ControllerConfig`: the core's configuration as flat, named fields.
+//!
+//! Defaults come from `slipctl_core::ControllerConfig::paper()` and nowhere
+//! else. Every way in — keywords, `from_dict`, `from_toml`, `replace` — goes
+//! through [`PyControllerConfig::apply`], which rejects unknown keys and bad
+//! values naming the key, and then validates the whole configuration once.
+
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
+use slipctl_core::{ControllerConfig, KinematicsMode, SlipMode};
+
+use crate::error::{config_error, config_field_error};
+
+/// The controller of the paper's seven-wheel vehicle.
+pub type Config7 = ControllerConfig<7>;
+
+/// The numeric fields: (key, getter, setter).
+type F32Field = (&'static str, fn(&Config7) -> f32, fn(&mut Config7, f32));
+
+const F32_FIELDS: [F32Field; 14] = [
+    ("period_s", |c| c.period_s, |c, v| c.period_s = v),
+    (
+        "wheel_radius_m",
+        |c| c.wheel_radius_m,
+        |c, v| c.wheel_radius_m = v,
+    ),
+    ("gear_ratio", |c| c.gear_ratio, |c, v| c.gear_ratio = v),
+    ("r1_m", |c| c.r1_m, |c, v| c.r1_m = v),
+    ("r2_m", |c| c.r2_m, |c, v| c.r2_m = v),
+    ("kp", |c| c.pid.kp, |c, v| c.pid.kp = v),
+    ("ki", |c| c.pid.ki, |c, v| c.pid.ki = v),
+    ("kd", |c| c.pid.kd, |c, v| c.pid.kd = v),
+    (
+        "d_filter_s",
+        |c| c.pid.d_filter_s,
+        |c, v| c.pid.d_filter_s = v,
+    ),
+    (
+        "tau_limit_nm",
+        |c| c.pid.tau_limit_nm,
+        |c, v| c.pid.tau_limit_nm = v,
+    ),
+    (
+        "tracking_time_s",
+        |c| c.pid.tracking_time_s,
+        |c, v| c.pid.tracking_time_s = v,
+    ),
+    (
+        "active_min_rad_s",
+        |c| c.slip.active_min_rad_s,
+        |c, v| c.slip.active_min_rad_s = v,
+    ),
+    ("c_floor", |c| c.slip.c_floor, |c, v| c.slip.c_floor = v),
+    ("cos_floor", |c| c.cos_floor, |c, v| c.cos_floor = v),
+];
+
+const SLIP_MODES: [(&str, SlipMode); 2] = [
+    ("proposed", SlipMode::Proposed),
+    ("standard", SlipMode::Standard),
+];
+const KINEMATICS_MODES: [(&str, KinematicsMode); 2] = [
+    ("body", KinematicsMode::Body),
+    ("fixed", KinematicsMode::Fixed),
+];
+
+fn mode_name<T: PartialEq + Copy>(table: &[(&'static str, T)], v: T) -> &'static str {
+    table
+        .iter()
+        .find(|(_, m)| *m == v)
+        .map(|(n, _)| *n)
+        .unwrap_or("?")
+}
+
+fn parse_mode<T: Copy>(
+    table: &[(&'static str, T)],
+    key: &str,
+    v: &Bound<'_, PyAny>,
+) -> PyResult<T> {
+    let names: Vec<&str> = table.iter().map(|(n, _)| *n).collect();
+    let s: String = v
+        .extract()
+        .map_err(|_| config_field_error(key, format!("must be one of {names:?}")))?;
+    table
+        .iter()
+        .find(|(n, _)| *n == s)
+        .map(|(_, m)| *m)
+        .ok_or_else(|| config_field_error(key, format!("must be one of {names:?} (got {s:?})")))
+}
+
+/// Every key, in the order of the documentation.
+fn all_keys() -> impl Iterator<Item = &'static str> {
+    F32_FIELDS.iter().map(|(k, _, _)| *k).chain([
+        "integrator_sees_c",
+        "slip_mode",
+        "kinematics_mode",
+    ])
+}
+
+/// The controller's configuration (frozen: use `replace` for a changed copy).
+#[pyclass(
+    name = "ControllerConfig",
+    module = "slipctl._slipctl",
+    frozen,
+    from_py_object
+)]
+#[derive(Clone)]
+pub struct PyControllerConfig {
+    pub(crate) inner: Config7,
+}
+
+impl PyControllerConfig {
+    fn apply(mut cfg: Config7, items: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        if let Some(items) = items {
+            for (k, v) in items.iter() {
+                let key: String = k
+                    .extract()
+                    .map_err(|_| config_field_error("?", "keys must be strings"))?;
+                Self::set(&mut cfg, &key, &v)?;
+            }
+        }
+        cfg.validate().map_err(config_error)?;
+        Ok(PyControllerConfig { inner: cfg })
+    }
+
+    fn set(cfg: &mut Config7, key: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        if let Some((_, _, setter)) = F32_FIELDS.iter().find(|(k, _, _)| *k == key) {
+            // bool is an int subclass in Python: `kp = true` in TOML is a mistake.
+            if v.is_instance_of::<PyBool>()
+                || !(v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyInt>())
+            {
+                return Err(config_field_error(key, "must be a number"));
+            }
+            let x: f64 = v.extract()?;
+            setter(cfg, x as f32);
+            return Ok(());
+        }
+        match key {
+            "integrator_sees_c" => {
+                if !v.is_instance_of::<PyBool>() {
+                    return Err(config_field_error(key, "must be true or false"));
+                }
+                cfg.integrator_sees_c = v.extract()?;
+            }
+            "slip_mode" => cfg.slip_mode = parse_mode(&SLIP_MODES, key, v)?,
+            "kinematics_mode" => cfg.kinematics_mode = parse_mode(&KINEMATICS_MODES, key, v)?,
+            _ => {
+                let known: Vec<&str> = all_keys().collect();
+                return Err(config_field_error(
+                    key,
+                    format!("unknown key (known keys: {})", known.join(", ")),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn value<'py>(&self, py: Python<'py>, key: &str) -> Option<Bound<'py, PyAny>> {
+        let c = &self.inner;
+        if let Some((_, getter, _)) = F32_FIELDS.iter().find(|(k, _, _)| *k == key) {
+            // Shortest decimal that round-trips the stored f32: 0.001, not 0.0010000000474974513.
+            let x: f64 = getter(c).to_string().parse().unwrap_or(f64::NAN);
+            return Some(PyFloat::new(py, x).into_any());
+        }
+        match key {
+            "integrator_sees_c" => Some(PyBool::new(py, c.integrator_sees_c).to_owned().into_any()),
+            "slip_mode" => Some(PyString::new(py, mode_name(&SLIP_MODES, c.slip_mode)).into_any()),
+            "kinematics_mode" => {
+                Some(PyString::new(py, mode_name(&KINEMATICS_MODES, c.kinematics_mode)).into_any())
+            }
+            _ => None,
+        }
+    }
+}
+
+#[pymethods]
+impl PyControllerConfig {
+    /// `ControllerConfig(**fields)`: the paper's vehicle, with any field changed.
+    #[new]
+    #[pyo3(signature = (**fields))]
+    fn new(fields: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        Self::apply(Config7::paper(), fields)
+    }
+
+    /// A configuration from a mapping of field names to values.
+    #[staticmethod]
+    fn from_dict(fields: &Bound<'_, PyDict>) -> PyResult<Self> {
+        Self::apply(Config7::paper(), Some(fields))
+    }
+
+    /// A configuration from a TOML file of flat `key = value` lines.
+    #[staticmethod]
+    fn from_toml(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Self> {
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display()))
+        })?;
+        let parsed = py
+            .import("tomllib")?
+            .call_method1("loads", (text,))
+            .map_err(|e| {
+                crate::error::ConfigError::new_err(format!("{}: {}", path.display(), e.value(py)))
+            })?;
+        let dict = parsed.cast_into::<PyDict>()?;
+        Self::apply(Config7::paper(), Some(&dict)).map_err(|e| {
+            crate::error::ConfigError::new_err(format!("{}: {}", path.display(), e.value(py)))
+        })
+    }
+
+    /// A copy with the given fields changed (validated again).
+    #[pyo3(signature = (**fields))]
+    fn replace(&self, fields: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        Self::apply(self.inner, fields)
+    }
+
+    /// Every field and its value.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for key in all_keys() {
+            if let Some(v) = self.value(py, key) {
+                d.set_item(key, v)?;
+            }
+        }
+        Ok(d)
+    }
+
+    /// The field names, in documentation order.
+    #[staticmethod]
+    fn keys() -> Vec<&'static str> {
+        all_keys().collect()
+    }
+
+    fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        self.value(py, name).ok_or_else(|| {
+            pyo3::exceptions::PyAttributeError::new_err(format!(
+                "'ControllerConfig' has no field '{name}'"
+            ))
+        })
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .extract::<PyRef<'_, PyControllerConfig>>()
+            .map(|o| o.inner == self.inner)
+            .unwrap_or(false)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let parts: Vec<String> = all_keys()
+            .filter_map(|k| {
+                self.value(py, k)
+                    .and_then(|v| v.repr().ok())
+                    .map(|r| format!("{k}={r}"))
+            })
+            .collect();
+        Ok(format!("ControllerConfig({})", parts.join(", ")))
+    }
+}

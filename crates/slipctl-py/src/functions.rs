@@ -1,0 +1,98 @@
+//! The pure functions for analysing recorded logs offline.
+
+use numpy::{PyArray1, PyArray2, ToPyArray};
+use pyo3::prelude::*;
+use slipctl_core::kinematics::{jacobian as core_jacobian, PAPER_LAYOUT};
+use slipctl_core::slip::{estimate, SlipParams};
+use slipctl_core::{BodyConfiguration, ControllerConfig};
+
+use crate::arrays::{read_f32s, Len};
+use crate::error::{slip_error, value_error};
+
+/// The most wheels `slip_coefficients` compares at once.
+const MAX_WHEELS: usize = 16;
+
+/// The bracketed matrix of eq. (2), shape (7, 3), without the 1/(k·r) factor.
+#[pyfunction]
+#[pyo3(signature = (theta_a, theta_b, alpha, *, r1, r2))]
+pub fn jacobian<'py>(
+    py: Python<'py>,
+    theta_a: f32,
+    theta_b: f32,
+    alpha: f32,
+    r1: f32,
+    r2: f32,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    for (name, v) in [
+        ("theta_a", theta_a),
+        ("theta_b", theta_b),
+        ("alpha", alpha),
+        ("r1", r1),
+        ("r2", r2),
+    ] {
+        if !v.is_finite() {
+            return Err(value_error(name, "must be finite"));
+        }
+    }
+    let body = BodyConfiguration {
+        theta_a_rad: theta_a,
+        theta_b_rad: theta_b,
+        alpha_rad: alpha,
+    };
+    let cos_floor = ControllerConfig::paper().cos_floor;
+    let (m, _) = core_jacobian(&PAPER_LAYOUT, &body, r1, r2, cos_floor);
+    let rows: Vec<Vec<f64>> = m
+        .iter()
+        .map(|r| r.iter().map(|v| f64::from(*v)).collect())
+        .collect();
+    Ok(PyArray2::from_vec2(py, &rows)?)
+}
+
+/// Slip flags, c_i and c for any number of wheels from 1 to 16.
+#[pyfunction]
+#[pyo3(signature = (omega_ref, omega, tau, *, active_min = 1e-3, c_floor = 0.0))]
+#[allow(clippy::type_complexity)]
+pub fn slip_coefficients<'py>(
+    py: Python<'py>,
+    omega_ref: &Bound<'py, PyAny>,
+    omega: &Bound<'py, PyAny>,
+    tau: &Bound<'py, PyAny>,
+    active_min: f32,
+    c_floor: f32,
+) -> PyResult<(Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<f64>>, f64)> {
+    if !(active_min.is_finite() && active_min >= 0.0) {
+        return Err(value_error("active_min", "must be finite and >= 0"));
+    }
+    if !(0.0..=1.0).contains(&c_floor) {
+        return Err(value_error("c_floor", "must be in [0, 1]"));
+    }
+    let mut r = [0.0f32; MAX_WHEELS];
+    let mut w = [0.0f32; MAX_WHEELS];
+    let mut t = [0.0f32; MAX_WHEELS];
+    let n = read_f32s(omega_ref, "omega_ref", Len::UpTo(MAX_WHEELS), &mut r)?;
+    let nw = read_f32s(omega, "omega", Len::UpTo(MAX_WHEELS), &mut w)?;
+    let nt = read_f32s(tau, "tau", Len::UpTo(MAX_WHEELS), &mut t)?;
+    let mut active = [false; MAX_WHEELS];
+    let mut slipping = [false; MAX_WHEELS];
+    let mut c_i = [0.0f32; MAX_WHEELS];
+    let params = SlipParams {
+        active_min_rad_s: active_min,
+        c_floor,
+    };
+    let summary = estimate(
+        &r[..n],
+        &w[..nw],
+        &t[..nt],
+        &params,
+        &mut active[..n],
+        &mut slipping[..n],
+        &mut c_i[..n],
+    )
+    .map_err(slip_error)?;
+    let c_i: Vec<f64> = c_i[..n].iter().map(|v| f64::from(*v)).collect();
+    Ok((
+        slipping[..n].to_pyarray(py),
+        c_i.to_pyarray(py),
+        f64::from(summary.c),
+    ))
+}
