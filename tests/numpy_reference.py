@@ -107,8 +107,9 @@ class NumpyController:
         cfg = self.cfg
         if cfg["kinematics_mode"] == "fixed":
             theta_a = theta_b = alpha = 0.0
-        m = jacobian(theta_a, theta_b, alpha, float(cfg["r1_m"]), float(cfg["r2_m"]),
-                     float(cfg["cos_floor"]))
+        m = jacobian(
+            theta_a, theta_b, alpha, float(cfg["r1_m"]), float(cfg["r2_m"]), float(cfg["cos_floor"])
+        )
         ref = m @ np.array([vx, vy, yaw]) / float(cfg["wheel_radius_m"])
         err = ref - omega
         p = float(cfg["kp"]) * err
@@ -121,12 +122,14 @@ class NumpyController:
         winding = (np.abs(unsat) > self.limit) & ((unsat > 0) == (err > 0))
         self.integral = np.clip(np.where(winding, self.integral, cand), -self.limit, self.limit)
         tau = np.clip(p + self.integral + self.derivative, -self.limit, self.limit)
-        _, _, c = slip_coefficients(ref, omega, tau, float(cfg["active_min_rad_s"]),
-                                    float(cfg["c_floor"]))
+        _, _, c = slip_coefficients(
+            ref, omega, tau, float(cfg["active_min_rad_s"]), float(cfg["c_floor"])
+        )
         if cfg["slip_mode"] == "standard":
             c = 1.0
         tau_out = c * tau
         if cfg["integrator_sees_c"] and c < 1.0:
-            self.integral = np.clip(self.integral + self.track * (tau_out - tau),
-                                    -self.limit, self.limit)
+            self.integral = np.clip(
+                self.integral + self.track * (tau_out - tau), -self.limit, self.limit
+            )
         return tau_out, c

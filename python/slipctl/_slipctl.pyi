@@ -112,3 +112,146 @@ def slip_coefficients(
 ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64], float]: ...
 
 # --- protocol (slipctl-proto) ---
+# Re-exported by slipctl.proto; docs/protocol.md is the normative description. NUM_WHEELS
+# (above) is shared with the controller.
+
+MAX_WIRE_LEN: int
+STATE_WIRE_LEN: int
+COMMAND_WIRE_LEN: int
+PROTOCOL_VERSION: int
+MSG_STATE: int
+MSG_COMMAND: int
+CMD_ENABLE: int
+CMD_CLEAR_FAULT: int
+STATUS_ARMED: int
+STATUS_COMM_LOST: int
+STATUS_WATCHDOG_HOLD: int
+STATUS_WATCHDOG_RAMP: int
+STATUS_TORQUE_CLAMPED: int
+STATUS_JUST_RESET: int
+FAULT_DRIVER_WHEEL0: int
+FAULT_DRIVER_WHEEL1: int
+FAULT_DRIVER_WHEEL2: int
+FAULT_DRIVER_WHEEL3: int
+FAULT_DRIVER_WHEEL4: int
+FAULT_DRIVER_WHEEL5: int
+FAULT_DRIVER_WHEEL6: int
+FAULT_OVERTEMP: int
+FAULT_UNDERVOLTAGE: int
+FAULT_OVERVOLTAGE: int
+FAULT_SENSOR: int
+FAULT_MEAS_RANGE: int
+OMEGA_LSB_RAD_S: float
+TAU_LSB_NM: float
+ANGLE_LSB_RAD: float
+OMEGA_MAX_RAD_S: float
+TAU_MAX_NM: float
+ANGLE_MAX_RAD: float
+WATCHDOG_HOLD_MS: int
+WATCHDOG_ZERO_MS: int
+ARM_RUN: int
+HOST_SAFE_AFTER: int
+HOST_GOOD_RUN: int
+SEQ_RESYNC_AFTER: int
+
+class ProtocolError(ValueError):
+    """A value the wire cannot carry (the message names the field), or a frame that does not
+    decode."""
+
+class StateFrame:
+    """Board -> host state frame; values in SI units, quantised once encoded."""
+
+    seq: int
+    cmd_seq_echo: int
+    cmd_digest_echo: int
+    board_time_us: int
+    status: int
+    faults: int
+    theta_a_rad: float
+    theta_b_rad: float
+    tilt_pitch_rad: float
+    tilt_roll_rad: float
+    rx_crc_errors: int
+    rx_seq_gaps: int
+    def __init__(
+        self,
+        seq: int = 0,
+        cmd_seq_echo: int = 0,
+        cmd_digest_echo: int = 0,
+        board_time_us: int = 0,
+        status: int = 0,
+        faults: int = 0,
+        omega_rad_s: npt.ArrayLike | None = None,
+        tau_nm: npt.ArrayLike | None = None,
+        theta_a_rad: float = 0.0,
+        theta_b_rad: float = 0.0,
+        tilt_pitch_rad: float = 0.0,
+        tilt_roll_rad: float = 0.0,
+        rx_crc_errors: int = 0,
+        rx_seq_gaps: int = 0,
+    ) -> None: ...
+    @property
+    def omega_rad_s(self) -> npt.NDArray[np.float64]: ...
+    @omega_rad_s.setter
+    def omega_rad_s(self, value: npt.ArrayLike) -> None: ...
+    @property
+    def tau_nm(self) -> npt.NDArray[np.float64]: ...
+    @tau_nm.setter
+    def tau_nm(self, value: npt.ArrayLike) -> None: ...
+    def encode(self) -> bytes: ...
+
+class CommandFrame:
+    """Host -> board command frame."""
+
+    seq: int
+    flags: int
+    def __init__(
+        self, seq: int = 0, flags: int = 0, tau_nm: npt.ArrayLike | None = None
+    ) -> None: ...
+    @property
+    def tau_nm(self) -> npt.NDArray[np.float64]: ...
+    @tau_nm.setter
+    def tau_nm(self, value: npt.ArrayLike) -> None: ...
+    def encode(self) -> bytes: ...
+    def digest(self) -> int: ...
+
+class Decoder:
+    """Push-style stream decoder; partial frames are kept across feed() calls."""
+
+    @property
+    def frames_ok(self) -> int: ...
+    @property
+    def crc_errors(self) -> int: ...
+    @property
+    def framing_errors(self) -> int: ...
+    @property
+    def error_counts(self) -> list[tuple[str, int]]: ...
+    @property
+    def pending(self) -> int: ...
+    def __init__(self) -> None: ...
+    def feed(self, data: bytes | bytearray) -> list[StateFrame | CommandFrame]: ...
+    def feed_outcomes(
+        self, data: bytes | bytearray
+    ) -> list[tuple[str, StateFrame | CommandFrame | None]]: ...
+    def reset(self) -> None: ...
+
+class SeqTracker:
+    """Judges one direction's u16 sequence numbers (stale rejected, gaps counted)."""
+
+    @property
+    def last(self) -> int | None: ...
+    @property
+    def gaps(self) -> int: ...
+    def __init__(self) -> None: ...
+    def observe(self, seq: int) -> tuple[str, int]: ...
+    def reset(self) -> None: ...
+
+def encode_state(frame: StateFrame) -> bytes: ...
+def encode_command(frame: CommandFrame) -> bytes: ...
+def command_digest(frame: CommandFrame) -> int: ...
+def decode(data: bytes | bytearray) -> StateFrame | CommandFrame: ...
+def seq_next(seq: int) -> int: ...
+def seq_distance(from_seq: int, to_seq: int) -> int: ...
+def seq_is_newer(last: int, candidate: int) -> bool: ...
+def status_names(status: int) -> list[str]: ...
+def fault_names(faults: int) -> list[str]: ...

@@ -15,20 +15,22 @@ from dataclasses import dataclass, field, replace
 class MotorParams:
     """One wheel's DC gear motor, seen at the wheel shaft.
 
-    The prototype's motors are not specified. These describe a ~10 W gear motor:
-    stall torque well above what one wheel can transmit at μ = 0.4 (≈1 N·m), so
+    The prototype's motors are not specified. These describe a small (7.5 W peak) gear motor:
+    stall torque well above what one wheel can transmit at μ = 0.4 (≈0.4–1 N·m), so
     the vehicle is friction-limited as the paper's slip results need, and a
     no-load speed 2.6× the running speed so 0.25 m/s leaves torque headroom.
     """
 
-    # Torque at zero speed; also the controller's per-wheel torque limit.
-    stall_torque_nm: float = 4.0
+    # Torque at zero speed; equal to the core's per-wheel tau_limit_nm (3 N·m,
+    # 2.5× the static friction torque of a wheel carrying a fifth of 22 kg).
+    stall_torque_nm: float = 3.0
     # 10 rad/s · 0.066 m = 0.66 m/s free-running ground speed.
     no_load_speed_rad_s: float = 10.0
     # Rotor inertia of a small DC motor (~1 g·cm² = 1e-7 … 1e-5 kg·m²).
     rotor_inertia_kg_m2: float = 1.0e-6
-    # Gear ratio motor turns / wheel turns: 800 rad/s motor no-load speed.
-    gear_ratio: float = 80.0
+    # Motor turns per wheel turn, the core's gear_ratio default (50:1): 500 rad/s
+    # (4 800 rpm) motor no-load speed, 7.5 W peak mechanical power per wheel.
+    gear_ratio: float = 50.0
 
     @property
     def reflected_inertia_kg_m2(self) -> float:
@@ -58,7 +60,7 @@ class VehicleParams:
     # Not given: a 132 mm omni-wheel with twelve rollers, ~0.4 kg.
     wheel_mass_kg: float = 0.4
     # Not given: solid disc, 0.5·m·r²; the rollers sit at the rim so it is an
-    # underestimate, but the reflected rotor inertia (6.4e-3) dominates anyway.
+    # underestimate, but the reflected rotor inertia (2.5e-3) dominates anyway.
     wheel_inertia_kg_m2: float = 0.5 * 0.4 * 0.066**2
     # Not given: the bodies as uniform boxes about their centres of gravity,
     # front 0.20×0.10 m, rear 0.50×0.15 m (the prototype is 750×540×520 mm).

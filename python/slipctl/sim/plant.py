@@ -81,10 +81,11 @@ class VehiclePlant:
             self.world.step(zero, dt)
         self.world.time_s = 0.0
         self._enc_angle = [self._rel_angle(i) for i in range(3)]
-        self._tick_normal = np.zeros(3)
-        self._tick_tangential = np.zeros(3)
+        # The last settling step's contact forces: the vehicle at rest.
+        self._tick_normal = np.array([a.contact.normal_n for a in self.world.axles])
+        self._tick_tangential = np.array([a.contact.tangential_n for a in self.world.axles])
         self._tick_tau = np.zeros(3)
-        self.truth = self._truth(1)
+        self.truth = self._truth()
         return self._sensors(self.world_params.control_period_s)
 
     def step(self, tau_cmd_nm: np.ndarray, dt_s: float) -> Sensors:
@@ -116,7 +117,7 @@ class VehiclePlant:
         self._tick_tangential = np.array(tangential) / n
         self._tick_tau = np.array(tau_sum) / n
         self._tau_wheel_nm = np.array(wheel_sum) / n
-        self.truth = self._truth(n)
+        self.truth = self._truth()
         return self._sensors(dt_s)
 
     # -- measurement ----------------------------------------------------------------
@@ -125,7 +126,7 @@ class VehiclePlant:
         a = self.world.axles[axle_index]
         return -(a.body.angle - a.chassis.angle)
 
-    def _truth(self, n: int) -> Truth:
+    def _truth(self) -> Truth:
         w = self.world
         hubs = [w.hub(a) for a in w.axles]
         hub_speed = []
