@@ -1,0 +1,70 @@
+"""Every number of the simulated boards and their motor-and-wheel model, each with its reason.
+
+The vehicle numbers come from Table I of the paper (22 kg prototype, 132 mm wheels,
+0.25 m/s running speed, friction 0.4 static / 0.3 dynamic). The motor numbers are a
+plausible small 24 V brushed gearmotor sized for that vehicle: no figure in the paper
+gives them, so they are chosen to let seven motors lift the robot up a step with margin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+NUM_WHEELS = 7
+
+# Each wheel's forward direction in its own positive sense (paper's wheels 1..7): 3 and 7
+# are mirror-mounted, 2 and 6 are lateral wheels that do not drive along x.
+FORWARD_SIGN = np.array([1.0, 0.0, -1.0, 1.0, 1.0, 0.0, -1.0])
+
+
+@dataclass(frozen=True)
+class WheelParams:
+    """The simple motor-and-wheel plant (firmware_sim.wheel_plant)."""
+
+    # 132 mm wheel diameter, Table I.
+    wheel_radius_m: float = 0.066
+    # 7.8 kg front + 13.8 kg rear body, Table I.
+    vehicle_mass_kg: float = 21.6
+    # Wheel (≈0.5 kg disc: 0.5·m·r² ≈ 1.1e-3) plus the rotor reflected through the
+    # gear (k²·J_m = 100² · 1e-6): the rotor dominates, as it does on real gearmotors.
+    wheel_inertia_kgm2: float = 0.011
+    # Stall torque at the wheel shaft: 7 × 5 N·m at r = 0.066 m gives 530 N of traction,
+    # 2.5× the robot's weight, enough to lift it over a step.
+    motor_stall_torque_nm: float = 5.0
+    # No-load wheel speed: 8 rad/s ≈ 0.53 m/s, twice the 0.25 m/s running speed, so the
+    # speed–torque limit matters only when a wheel spins free.
+    motor_no_load_speed_rad_s: float = 8.0
+    # Friction coefficient (Table I static 0.4; the dynamic 0.3 applies past peak slip).
+    mu_static: float = 0.4
+    mu_dynamic: float = 0.3
+    # Slip speed at which traction saturates: a smooth stand-in for tyre stiffness, small
+    # enough that rolling wheels barely slip, large enough for a stable 0.25 ms substep.
+    slip_saturation_m_s: float = 0.02
+    # Bearing and gear losses, viscous at the wheel shaft.
+    viscous_nm_per_rad_s: float = 0.01
+    # Substeps per 1 ms tick: the contact's linear stiffness μN/slip_sat ≈ 600 N·s/m gives
+    # eigenvalues near r²k/J + 7k/M ≈ 440 1/s, so 0.25 ms explicit steps (λ·dt ≈ 0.11) keep it
+    # stable and accurate.
+    substeps: int = 4
+    # Gravity, and the incline the vehicle stands on (alpha, reported as tilt pitch).
+    gravity_m_s2: float = 9.81
+    incline_rad: float = 0.0
+    # Normal load share per wheel (sums to 1): all seven touch the ground on flat floor.
+    load_share: tuple[float, ...] = field(default_factory=lambda: (1.0 / NUM_WHEELS,) * NUM_WHEELS)
+
+
+@dataclass(frozen=True)
+class BoardParams:
+    """The board firmware's own limits and timing (what the protocol doc promises)."""
+
+    tick_s: float = 1e-3
+    # Continuous torque the driver allows; commands beyond it are clamped and flagged.
+    torque_limit_nm: float = 4.0
+    # Watchdog: hold the last torque this long without a valid command, ...
+    watchdog_hold_ticks: int = 5
+    # ... then ramp linearly to zero, reaching it at this age, and latch COMM_LOST.
+    watchdog_zero_ticks: int = 20
+    # Valid commands in a row (no CRC error, no watchdog ramp) needed before CMD_ENABLE arms.
+    arm_min_valid_cmds: int = 10

@@ -1,0 +1,142 @@
+"""``slipctl run`` (real boards on a serial port) and ``slipctl hil`` (simulated boards)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from slipctl.hw.timing import DEFAULT_BAUD
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0 or value != value or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive finite number")
+    return value
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
+    return value
+
+
+def _baud(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"baud {text!r} is not an integer") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"baud {text!r} must be > 0")
+    return value
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    run = subparsers.add_parser("run", help="drive the motor boards on a serial port at 1 kHz")
+    run.add_argument(
+        "--port",
+        required=True,
+        help="serial port or pyserial URL (/dev/ttyUSB0, socket://127.0.0.1:PORT)",
+    )
+    run.add_argument("--baud", type=_baud, default=DEFAULT_BAUD)
+    run.add_argument("--config", help="controller configuration (vehicle.toml)")
+    run.add_argument("--log", help="telemetry file (.csv or .mcap)")
+    run.add_argument("--json", help="write the run summary here at exit")
+    run.add_argument(
+        "--vx",
+        type=_finite_float,
+        default=0.0,
+        help="body speed command, m/s (default 0: hold still)",
+    )
+    run.add_argument(
+        "--seconds", type=_positive_float, help="stop after this long (default: until Ctrl-C)"
+    )
+    run.set_defaults(func=cmd_run)
+
+    hil = subparsers.add_parser(
+        "hil", help="run the same runner against the simulated boards on a pty"
+    )
+    hil.add_argument("--seconds", type=_positive_float, default=10.0, help="board time to run")
+    hil.add_argument(
+        "--lockstep", action="store_true", help="one board tick per command: deterministic"
+    )
+    hil.add_argument("--faults", default="", help="e.g. drop=0.01,flip=0.001,garbage=0.001,seed=1")
+    hil.add_argument("--plant", choices=("wheel", "vehicle"), default="wheel")
+    hil.add_argument("--config", help="controller configuration (vehicle.toml)")
+    hil.add_argument("--vx", type=_finite_float, default=0.25, help="body speed command, m/s")
+    hil.add_argument(
+        "--baud", type=_baud, default=DEFAULT_BAUD, help="nominal baud for the deadlines"
+    )
+    hil.add_argument("--json", help="write the summary here")
+    hil.add_argument("--log", help="telemetry file (.csv or .mcap)")
+    hil.add_argument("--quiet", action="store_true", help="no live counters")
+    hil.set_defaults(func=cmd_hil)
+
+
+def _emit(summary: dict, json_path: str | None) -> None:
+    text = json.dumps(summary, indent=1, default=str)
+    if json_path:
+        with open(json_path, "w") as fh:
+            fh.write(text + "\n")
+    print(text)
+
+
+def cmd_hil(args: argparse.Namespace) -> int:
+    from slipctl.hw.hil import HilOptions, run_hil
+
+    opts = HilOptions(
+        seconds=args.seconds,
+        lockstep=args.lockstep,
+        faults_spec=args.faults,
+        plant=args.plant,
+        log_path=args.log,
+        vx_m_s=args.vx,
+        baud=args.baud,
+        config_path=args.config,
+        print_every_s=None if args.quiet else 1.0,
+    )
+    try:
+        summary = run_hil(opts)
+    except (ValueError, RuntimeError, OSError) as exc:
+        # FaultSpecError and ConfigError are ValueErrors naming the bad key or value.
+        print(f"slipctl hil: {exc}", file=sys.stderr)
+        return 2
+    _emit(summary, args.json)
+    return 0 if summary["corrupt_commands_applied"] == 0 else 1
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from slipctl.hw.hil import make_controller
+    from slipctl.hw.runner import Runner, RunnerConfig
+    from slipctl.hw.telemetry import TelemetryWriter
+    from slipctl.hw.timing import LinkTiming
+    from slipctl.hw.transport import SerialTransport
+    from slipctl.hw.usb_latency import latency_warning
+
+    try:
+        controller, period_s = make_controller(args.config)
+        timing = LinkTiming.for_protocol(period_s, args.baud)
+        telemetry = TelemetryWriter(args.log) if args.log else None
+    except (ValueError, OSError) as exc:
+        print(f"slipctl run: {exc}", file=sys.stderr)
+        return 2
+    warning = latency_warning(args.port)
+    if warning:
+        print(warning, file=sys.stderr)
+    runner = Runner(
+        SerialTransport(args.port, timing),
+        controller,
+        RunnerConfig(vx_m_s=args.vx),
+        telemetry=telemetry,
+    )
+    summary = runner.run(duration_s=args.seconds)
+    _emit(summary, args.json)
+    return 0

@@ -1,0 +1,188 @@
+"""Hardware-in-the-loop: the real runner against the simulated boards on a pty.
+
+Lockstep runs the firmware in a thread of this process (deterministic, for tests); real
+time runs it as its own process so its 1 ms clock does not share an interpreter lock with
+the control loop, as real boards would not.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from types import SimpleNamespace
+from typing import Any
+
+from slipctl.hw.corruption import find_corrupt_applied
+from slipctl.hw.runner import Runner, RunnerConfig
+from slipctl.hw.telemetry import TelemetryWriter
+from slipctl.hw.timing import DEFAULT_BAUD, LinkTiming
+from slipctl.hw.transport import SerialTransport
+
+FIRMWARE_START_TIMEOUT_S = 20.0
+
+
+@dataclass
+class HilOptions:
+    seconds: float = 10.0
+    lockstep: bool = False
+    faults_spec: str = ""
+    plant: str = "wheel"
+    log_path: str | None = None
+    vx_m_s: float = 0.25
+    baud: int = DEFAULT_BAUD
+    config_path: str | None = None
+    print_every_s: float | None = 1.0
+    # None: thread for lockstep, subprocess for real time.
+    firmware_in_thread: bool | None = None
+
+
+def _import_firmware_sim() -> Any:
+    try:
+        import firmware_sim
+    except ImportError as exc:
+        raise RuntimeError(
+            "slipctl hil needs the simulated firmware: pip install -e firmware_sim"
+        ) from exc
+    return firmware_sim
+
+
+def make_controller(config_path: str | None) -> tuple[Any, float]:
+    import slipctl
+
+    cfg = (
+        slipctl.ControllerConfig.from_toml(config_path)
+        if config_path
+        else slipctl.ControllerConfig()
+    )
+    return slipctl.Controller(cfg), float(cfg.period_s)
+
+
+class _ThreadFirmware:
+    def __init__(self, fw: Any, link_path: str, opts: HilOptions, faults: Any) -> None:
+        board = fw.Board(fw.make_plant(opts.plant))
+        self.server = fw.FirmwareServer(
+            board, fw.PtyLink(link_path), faults, lockstep=opts.lockstep
+        )
+        self.server.start()
+        self.url = self.server.url
+
+    def finish(self) -> dict:
+        self.server.stop()
+        if self.server.error is not None:
+            raise RuntimeError(f"simulated firmware failed: {self.server.error!r}")
+        board = self.server.board
+        last = board.last_valid_command
+        return {
+            "applied": board.applied,
+            "board": asdict(board.stats),
+            "faults_to_host": self.server.to_host.counts,
+            "faults_to_board": self.server.to_board.counts,
+            "last_valid_command_flags": last.flags if last is not None else None,
+            "armed_at_exit": board.armed,
+            "server": asdict(self.server.stats),
+        }
+
+
+class _ProcessFirmware:
+    def __init__(self, fw: Any, link_path: str, opts: HilOptions, tmp: str) -> None:
+        self.applied_path = os.path.join(tmp, "applied.jsonl")
+        self.stats_path = os.path.join(tmp, "board_stats.json")
+        pkg_root = os.path.dirname(os.path.dirname(os.path.abspath(fw.__file__)))
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (pkg_root, env.get("PYTHONPATH")) if p)
+        cmd = [sys.executable, "-m", "firmware_sim", "--pty", link_path, "--plant", opts.plant]
+        cmd += ["--faults", opts.faults_spec, "--applied-log", self.applied_path]
+        cmd += ["--stats", self.stats_path]
+        if opts.lockstep:
+            cmd.append("--lockstep")
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, env=env, text=True)
+        assert self.proc.stdout is not None
+        line = self.proc.stdout.readline()
+        if not line:
+            code = self.proc.wait(FIRMWARE_START_TIMEOUT_S)
+            raise RuntimeError(f"simulated firmware exited with code {code} before it was ready")
+        self.url = json.loads(line)["url"]
+
+    def finish(self) -> dict:
+        self.proc.terminate()
+        try:
+            self.proc.wait(10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        with open(self.stats_path) as fh:
+            stats = json.load(fh)
+        with open(self.applied_path) as fh:
+            stats["applied"] = [SimpleNamespace(**json.loads(line)) for line in fh]
+        return stats
+
+
+def run_hil(opts: HilOptions) -> dict:
+    """Start the simulated boards, run the runner against them, return the summary."""
+    fw = _import_firmware_sim()
+    faults = fw.parse_fault_spec(opts.faults_spec)  # a bad spec fails before anything starts
+    controller, period_s = make_controller(opts.config_path)
+    from slipctl import proto
+
+    timing = LinkTiming.for_protocol(period_s, opts.baud)
+    in_thread = opts.lockstep if opts.firmware_in_thread is None else opts.firmware_in_thread
+    with tempfile.TemporaryDirectory(prefix="slipctl-hil-") as tmp:
+        link_path = os.path.join(tmp, "board")
+        firmware = (
+            _ThreadFirmware(fw, link_path, opts, faults)
+            if in_thread
+            else _ProcessFirmware(fw, link_path, opts, tmp)
+        )
+        telemetry = TelemetryWriter(opts.log_path) if opts.log_path else None
+        runner = Runner(
+            SerialTransport(firmware.url, timing),
+            controller,
+            RunnerConfig(
+                lockstep=opts.lockstep,
+                vx_m_s=opts.vx_m_s,
+                print_every_s=opts.print_every_s,
+                keep_sent_log=True,
+            ),
+            telemetry=telemetry,
+        )
+        t_start = time.perf_counter()
+        try:
+            if opts.lockstep:
+                summary = runner.run(max_cycles=round(opts.seconds / period_s))
+            else:
+                summary = runner.run(duration_s=opts.seconds)
+        finally:
+            board = firmware.finish()
+        wall_s = time.perf_counter() - t_start
+    mismatches = find_corrupt_applied(runner.sent_log, board["applied"])
+    corrupt = {m.seq for m in mismatches} | runner.stats.digest_mismatch_seqs
+    summary.update(
+        {
+            "corrupt_commands_applied": len(corrupt),
+            "corrupt_examples": [asdict(m) for m in mismatches[:5]],
+            "max_ms_to_comm_lost": board["board"]["max_ms_to_comm_lost"],
+            "comm_lost_latches": board["board"]["comm_lost_latches"],
+            "board": {k: v for k, v in board["board"].items() if k != "ms_to_comm_lost"},
+            "board_applied_commands": len(board["applied"]),
+            "board_last_command_enabled": bool(
+                board["last_valid_command_flags"] is not None
+                and board["last_valid_command_flags"] & proto.CMD_ENABLE
+            ),
+            "board_armed_at_exit": board["armed_at_exit"],
+            "faults": faults.__dict__ | {"spec": opts.faults_spec},
+            "faults_injected": {
+                "to_host": board["faults_to_host"],
+                "to_board": board["faults_to_board"],
+            },
+            "firmware": "thread" if in_thread else "subprocess",
+            "plant": opts.plant,
+            "wall_s": round(wall_s, 3),
+            "telemetry_rows": telemetry.rows_written if telemetry is not None else 0,
+        }
+    )
+    return summary

@@ -1,0 +1,586 @@
+"""The host control loop: wait for a state frame, step the controller, send the command.
+
+Modes (see docs/hardware.md for the diagram):
+
+- CONNECTING: no port; retry every ``reconnect_interval_s``.
+- ARMING: good states answered with zero torque, CMD_CLEAR_FAULT while the board reports a
+  latched COMM_LOST, CMD_ENABLE otherwise; RUN once ``arm_good_frames`` good states in a row
+  were seen and the board reports ARMED.
+- RUN: every good state steps the controller and its torques go out with CMD_ENABLE.
+- SAFE: zero torque, enable off. Entered after ``safe_after_bad_frames`` missing or invalid
+  state frames in a row, or when the board stops being armed; left for ARMING only after
+  ``rearm_good_frames`` good states in a row.
+
+A command is only ever computed from a state frame that decoded with a good CRC, whose
+sequence number is newer than every state used before, and that is the newest one read; a
+missing or bad state sends nothing (real time: the board's watchdog holds, then ramps) or a
+bare delimiter (lockstep: it only advances the simulated board's clock).
+"""
+
+from __future__ import annotations
+
+import enum
+import gc
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import FrameType
+from typing import Any, Protocol
+
+import numpy as np
+
+from slipctl import proto
+from slipctl.hw.sentlog import SentLog
+from slipctl.hw.seqnum import SEQ_MOD, seq_gap, seq_newer
+from slipctl.hw.stats import RunStats
+from slipctl.hw.telemetry import TelemetryWriter
+from slipctl.hw.timing import LinkTiming
+from slipctl.hw.transport import TransportError
+
+NUM_WHEELS = 7
+_BARE_TICK = b"\x00"
+
+
+class Mode(enum.Enum):
+    CONNECTING = "CONNECTING"
+    ARMING = "ARMING"
+    RUN = "RUN"
+    SAFE = "SAFE"
+    STOPPED = "STOPPED"
+
+
+class Stop(Exception):
+    """Raised inside the loop to end it (SIGTERM, duration reached)."""
+
+
+class Transport(Protocol):
+    url: str
+    timing: LinkTiming
+
+    @property
+    def is_open(self) -> bool: ...
+    def open(self) -> None: ...
+    def close(self) -> None: ...
+    def read(self, timeout_s: float) -> bytes: ...
+    def write(self, data: bytes) -> None: ...
+
+
+class ControllerLike(Protocol):
+    def step(
+        self,
+        omega_rad_s: Any,
+        vx_m_s: float,
+        vy_m_s: float = 0.0,
+        yaw_rate_rad_s: float = 0.0,
+        theta_a_rad: float = 0.0,
+        theta_b_rad: float = 0.0,
+        alpha_rad: float = 0.0,
+    ) -> Any: ...
+    def reset(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class RunnerConfig:
+    lockstep: bool = False
+    # Lockstep has no clock: a state that has not come back within this long was lost.
+    lockstep_timeout_s: float = 0.2
+    safe_after_bad_frames: int = 5
+    arm_good_frames: int = 20
+    rearm_good_frames: int = 50
+    reconnect_interval_s: float = 0.1
+    # At exit: disable frames are sent until the board confirms it is disarmed, at least
+    # ``exit_min_disable_frames`` and at most ``exit_max_disable_frames`` of them.
+    exit_min_disable_frames: int = 3
+    exit_max_disable_frames: int = 20
+    vx_m_s: float = 0.0
+    vy_m_s: float = 0.0
+    yaw_rate_rad_s: float = 0.0
+    print_every_s: float | None = 1.0
+    # Keep (seq, wire bytes) of every command sent, for the HIL corruption check.
+    keep_sent_log: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("safe_after_bad_frames", "arm_good_frames", "rearm_good_frames"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        for name in ("vx_m_s", "vy_m_s", "yaw_rate_rad_s", "lockstep_timeout_s"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
+
+
+class Runner:
+    """Drives the boards through ``transport`` with ``controller``."""
+
+    def __init__(
+        self,
+        transport: Transport,
+        controller: ControllerLike,
+        config: RunnerConfig | None = None,
+        telemetry: TelemetryWriter | None = None,
+        log: Callable[[str], None] | None = None,
+    ) -> None:
+        self.transport = transport
+        self.controller = controller
+        self.config = config if config is not None else RunnerConfig()
+        self.telemetry = telemetry
+        self.timing = transport.timing
+        self.stats = RunStats()
+        self.mode = Mode.CONNECTING
+        self.stop_reason = ""
+        self.sent_log = SentLog()
+        self._log = log if log is not None else (lambda msg: print(msg, file=sys.stderr))
+        self._decoder = proto.Decoder()
+        self._cmd_seq = 0
+        self._sent_digest = np.full(SEQ_MOD, -1, dtype=np.int32)
+        self._stop_requested: str | None = None
+        self._t0 = time.perf_counter()
+        self._ever_connected = False
+        self._reset_link_state()
+        self._next_print_s = self._t0 + (self.config.print_every_s or math.inf)
+        self._next_connect_s = 0.0
+        self._next_gc_s = 0.0
+        self._last_echo_checked: int | None = None
+
+    # ------------------------------------------------------------------------ public API
+    def request_stop(self, reason: str) -> None:
+        """Ask the loop to end at the next cycle (thread- and signal-safe)."""
+        self._stop_requested = reason
+
+    def run(self, duration_s: float | None = None, max_cycles: int | None = None) -> dict:
+        """Run until the duration, cycle count, a stop request, SIGTERM or Ctrl-C.
+
+        Disable frames go out on every way out, exceptions included; the summary is returned
+        (and the exception re-raised, if there was one).
+        """
+        restore = self._install_signal_handlers()
+        # A full collection can stall the loop for milliseconds: freeze what exists, and
+        # collect only the young generation, once a second, from the loop itself.
+        gc_was_enabled = gc.isenabled()
+        gc.freeze()
+        gc.disable()
+        end_s = time.perf_counter() + duration_s if duration_s is not None else math.inf
+        self._t0 = time.perf_counter()
+        try:
+            while True:
+                if self._stop_requested is not None:
+                    self.stop_reason = self._stop_requested
+                    break
+                if max_cycles is not None and self.stats.cycles >= max_cycles:
+                    self.stop_reason = "cycles"
+                    break
+                if time.perf_counter() >= end_s:
+                    self.stop_reason = "duration"
+                    break
+                self.cycle()
+        except KeyboardInterrupt:
+            self.stop_reason = "SIGINT"
+        except BaseException as exc:
+            self.stop_reason = f"exception: {type(exc).__name__}: {exc}"
+            raise
+        finally:
+            try:
+                self._shutdown(restore)
+            finally:
+                gc.unfreeze()
+                if gc_was_enabled:
+                    gc.enable()
+        return self.summary()
+
+    def summary(self) -> dict:
+        s = self.stats
+        return {
+            "cycles": s.cycles,
+            "control_steps": s.control_steps,
+            "states_ok": s.states_ok,
+            "states_skipped": s.states_skipped,
+            "stale_states": s.stale_states,
+            "latency_us": s.latency_summary_us(),
+            "deadline_us": round(self.timing.deadline_s * 1e6, 1),
+            "deadline_misses": s.deadline_misses,
+            "crc_errors": s.crc_errors,
+            "framing_errors": s.framing_errors,
+            "timeouts": s.timeouts,
+            "seq_gaps": s.seq_gaps,
+            "safe_entries": s.safe_entries,
+            "max_ms_to_safe": round(s.max_ms_to_safe, 3),
+            "max_frames_to_safe": s.max_frames_to_safe,
+            "board_resets_seen": s.board_resets_seen,
+            "reconnects": s.reconnects,
+            "transport_errors": s.transport_errors,
+            "encode_errors": s.encode_errors,
+            "commands_sent": s.commands_sent,
+            "digest_mismatches": len(s.digest_mismatch_seqs),
+            "mode_at_exit": self.mode.value,
+            "stop_reason": self.stop_reason,
+            "lockstep": self.config.lockstep,
+            "baud": self.timing.baud,
+            "period_us": round(self.timing.period_s * 1e6, 1),
+        }
+
+    # ---------------------------------------------------------------------------- cycle
+    def cycle(self) -> None:
+        """One loop cycle: connect if needed, else wait for one state and answer it."""
+        if not self.transport.is_open:
+            self._connect()
+            return
+        try:
+            self._cycle_connected()
+        except TransportError as exc:
+            self._on_transport_error(exc)
+
+    def _cycle_connected(self) -> None:
+        kind, frame, t_arrival = self._wait_for_state()
+        self.stats.cycles += 1
+        if kind == "good":
+            assert frame is not None
+            self._on_good_state(frame, t_arrival)
+        else:
+            self._on_bad_state(kind)
+        now = time.perf_counter()
+        if now >= self._next_print_s:
+            self._log(self.stats.live_line(self.mode.value))
+            self._next_print_s = now + (self.config.print_every_s or math.inf)
+        if now >= self._next_gc_s:
+            gc.collect(0)
+            self._next_gc_s = now + 1.0
+
+    # --------------------------------------------------------------------- connecting
+    def _connect(self) -> None:
+        now = time.perf_counter()
+        if now < self._next_connect_s:
+            time.sleep(min(self._next_connect_s - now, 0.05))
+            return
+        self._next_connect_s = now + self.config.reconnect_interval_s
+        try:
+            self.transport.open()
+        except TransportError as exc:
+            if self.stats.transport_errors == 0 or self.mode != Mode.CONNECTING:
+                self._log(f"slipctl: {exc}; retrying every {self.config.reconnect_interval_s} s")
+            self.stats.transport_errors += 1
+            self.mode = Mode.CONNECTING
+            return
+        if self._ever_connected:
+            self.stats.reconnects += 1
+            self._log(f"slipctl: reconnected to {self.transport.url}")
+        self._ever_connected = True
+        self._reset_link_state()
+        self.mode = Mode.ARMING
+        if self.config.lockstep:
+            self._write(_BARE_TICK)  # the simulated board waits for the host's first frame
+
+    def _reset_link_state(self) -> None:
+        self._decoder.reset()
+        self._crc_seen = 0
+        self._framing_seen = 0
+        self._last_state_seq: int | None = None
+        self._prev_just_reset = False
+        self._t_good = time.perf_counter()
+        self._errors_since_good = 0
+        self._timeouts_since_good = 0
+        self._good_run = 0
+        self._last_status = 0
+
+    def _on_transport_error(self, exc: TransportError) -> None:
+        self.stats.transport_errors += 1
+        self._log(f"slipctl: link lost: {exc}")
+        if self.mode in (Mode.RUN, Mode.ARMING):
+            self._enter_safe(comm_fault=False)
+        self.transport.close()
+        self.mode = Mode.CONNECTING
+        self._next_connect_s = time.perf_counter() + self.config.reconnect_interval_s
+
+    # -------------------------------------------------------------------- state input
+    def _deadline_s(self) -> float:
+        if self.config.lockstep:
+            return time.perf_counter() + self.config.lockstep_timeout_s
+        # Anchored on the last good state: slot k is missing once T·k + grace has passed.
+        return (
+            self._t_good
+            + (self._timeouts_since_good + 1) * self.timing.period_s
+            + self.timing.missing_grace_s
+        )
+
+    def _wait_for_state(self) -> tuple[str, Any, float]:
+        """('good', frame, t) for the newest usable state, ('bad', …) or ('timeout', …)."""
+        deadline = self._deadline_s()
+        while True:
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0:
+                return "timeout", None, time.perf_counter()
+            data = self.transport.read(remaining)
+            t_arrival = time.perf_counter()
+            if not data:
+                continue
+            frames = self._decoder.feed(data)
+            errors = self._count_decoder_errors()
+            newest = None
+            for frame in frames:
+                if not isinstance(frame, proto.StateFrame):
+                    self.stats.framing_errors += 1  # a command on the state line: not ours
+                    errors += 1
+                    continue
+                if self._acceptable(frame):
+                    if newest is not None:
+                        self.stats.states_skipped += 1
+                    newest = frame
+                    self._accept_seq(frame)
+                else:
+                    self.stats.stale_states += 1
+            if newest is not None:
+                return "good", newest, t_arrival
+            if errors:
+                self._errors_since_good += errors
+                return "bad", None, t_arrival
+
+    def _count_decoder_errors(self) -> int:
+        crc = self._decoder.crc_errors - self._crc_seen
+        framing = self._decoder.framing_errors - self._framing_seen
+        self._crc_seen = self._decoder.crc_errors
+        self._framing_seen = self._decoder.framing_errors
+        self.stats.crc_errors += crc
+        self.stats.framing_errors += framing
+        return crc + framing
+
+    def _acceptable(self, frame: Any) -> bool:
+        """Newer than anything used, or the first frame of a board that just rebooted."""
+        if not _finite_state(frame):
+            self.stats.framing_errors += 1
+            return False
+        just_reset = bool(frame.status & proto.STATUS_JUST_RESET)
+        if self._last_state_seq is None:
+            return True
+        if just_reset and not self._prev_just_reset:
+            return True  # the board rebooted: its sequence restarted
+        return seq_newer(frame.seq, self._last_state_seq)
+
+    def _accept_seq(self, frame: Any) -> None:
+        just_reset = bool(frame.status & proto.STATUS_JUST_RESET)
+        if self._last_state_seq is not None:
+            if just_reset and not self._prev_just_reset:
+                self.stats.board_resets_seen += 1
+            else:
+                self.stats.seq_gaps += seq_gap(frame.seq, self._last_state_seq)
+        self._last_state_seq = frame.seq
+        self._prev_just_reset = just_reset
+
+    # ------------------------------------------------------------------ state handling
+    def _on_good_state(self, frame: Any, t_arrival: float) -> None:
+        st = self.stats
+        st.states_ok += 1
+        self._t_good = t_arrival
+        self._errors_since_good = 0
+        self._timeouts_since_good = 0
+        self._good_run += 1
+        self._last_status = frame.status
+        self._check_digest(frame)
+        armed = bool(frame.status & proto.STATUS_ARMED)
+        comm_lost = bool(frame.status & proto.STATUS_COMM_LOST)
+        tau = np.zeros(NUM_WHEELS)
+        flags = 0
+        if self.mode == Mode.RUN and not armed:
+            self._log("slipctl: board no longer armed; SAFE")
+            self._enter_safe(comm_fault=False, send=False)
+        if self.mode == Mode.RUN:
+            res = self.controller.step(
+                np.asarray(frame.omega_rad_s, dtype=float),
+                self.config.vx_m_s,
+                self.config.vy_m_s,
+                self.config.yaw_rate_rad_s,
+                frame.theta_a_rad,
+                frame.theta_b_rad,
+                frame.tilt_pitch_rad,
+            )
+            tau = np.asarray(res.tau_out_nm, dtype=float)
+            if tau.shape != (NUM_WHEELS,) or not np.all(np.isfinite(tau)):
+                self._log(f"slipctl: controller output not 7 finite torques: {tau!r}; SAFE")
+                self._enter_safe(comm_fault=False, send=False)
+            else:
+                flags = proto.CMD_ENABLE
+                st.control_steps += 1
+        elif self.mode == Mode.ARMING:
+            flags = proto.CMD_CLEAR_FAULT if comm_lost else proto.CMD_ENABLE
+        elif self.mode == Mode.SAFE and self._good_run >= self.config.rearm_good_frames:
+            self.mode = Mode.ARMING
+            self._good_run = 0
+            self._log("slipctl: link good again; ARMING")
+        if self.mode != Mode.RUN:
+            tau = np.zeros(NUM_WHEELS)
+        seq = self._send_command(flags, tau)
+        t_sent = time.perf_counter()
+        latency = t_sent - t_arrival
+        st.latency_s.append(latency)
+        if latency > self.timing.deadline_s:
+            st.deadline_misses += 1
+        if (
+            self.mode == Mode.ARMING
+            and armed
+            and not comm_lost
+            and self._good_run >= self.config.arm_good_frames
+        ):
+            self.controller.reset()
+            self.mode = Mode.RUN
+            self._log("slipctl: board armed; RUN")
+        if self.telemetry is not None:
+            self.telemetry.log(
+                (
+                    round(t_arrival - self._t0, 6),
+                    st.cycles,
+                    self.mode.value,
+                    frame.seq,
+                    seq,
+                    frame.status,
+                    *(float(w) for w in frame.omega_rad_s),
+                    *(float(t) for t in tau),
+                    round(latency * 1e6, 1),
+                )
+            )
+
+    def _on_bad_state(self, kind: str) -> None:
+        st = self.stats
+        self._good_run = 0
+        if kind == "timeout":
+            st.timeouts += 1
+            slots = self._timeouts_since_good + 1
+            if not self.config.lockstep:
+                # A host descheduled for several periods has missed all of their slots.
+                late_s = time.perf_counter() - self._t_good - self.timing.missing_grace_s
+                slots = max(slots, int(late_s / self.timing.period_s))
+            self._timeouts_since_good = slots
+        if self.config.lockstep:
+            bad = self._errors_since_good + self._timeouts_since_good
+        else:
+            # In real time the timeouts count elapsed frame slots; errors can only come sooner.
+            bad = max(self._errors_since_good, self._timeouts_since_good)
+        if self.mode in (Mode.RUN, Mode.ARMING) and bad >= self.config.safe_after_bad_frames:
+            self._log(f"slipctl: {bad} state frames missing or invalid; SAFE")
+            self._enter_safe(comm_fault=True, bad_frames=bad)
+        elif self.config.lockstep:
+            self._write(_BARE_TICK)
+
+    def _enter_safe(self, comm_fault: bool, bad_frames: int = 0, send: bool = True) -> None:
+        st = self.stats
+        st.safe_entries += 1
+        if comm_fault:
+            if self.config.lockstep:
+                ms = bad_frames * self.timing.period_s * 1e3
+            else:
+                ms = (time.perf_counter() - self._t_good) * 1e3
+            st.max_ms_to_safe = max(st.max_ms_to_safe, ms)
+            st.max_frames_to_safe = max(st.max_frames_to_safe, bad_frames)
+        self.mode = Mode.SAFE
+        self._good_run = 0
+        self.controller.reset()
+        if send and self.transport.is_open:
+            try:
+                self._send_command(0, np.zeros(NUM_WHEELS))
+            except TransportError:
+                pass  # the link is what failed; the board's watchdog stops the motors
+
+    # ---------------------------------------------------------------------- commands
+    def _send_command(self, flags: int, tau_nm: np.ndarray) -> int:
+        self._cmd_seq = (self._cmd_seq + 1) % SEQ_MOD
+        seq = self._cmd_seq
+        frame = proto.CommandFrame(seq=seq, flags=flags, tau_nm=[float(t) for t in tau_nm])
+        try:
+            wire = proto.encode_command(frame)
+        except proto.ProtocolError as exc:
+            # Unencodable torques never reach the board: it gets a disable frame instead.
+            self.stats.encode_errors += 1
+            self._log(f"slipctl: cannot encode command: {exc}; sending disable")
+            frame = proto.CommandFrame(seq=seq, flags=0, tau_nm=[0.0] * NUM_WHEELS)
+            wire = proto.encode_command(frame)
+            if self.mode == Mode.RUN:
+                self.mode = Mode.SAFE
+                self.stats.safe_entries += 1
+                self.controller.reset()
+        self._sent_digest[seq] = proto.command_digest(frame)
+        if self.config.keep_sent_log:
+            self.sent_log.append(seq, wire)
+        self._write(wire)
+        self.stats.commands_sent += 1
+        return seq
+
+    def _write(self, data: bytes) -> None:
+        self.transport.write(data)
+
+    def _check_digest(self, frame: Any) -> None:
+        """The board echoes what it applied; it must be exactly what we sent under that seq."""
+        if frame.status & proto.STATUS_JUST_RESET:
+            return  # nothing applied since boot
+        echo = frame.cmd_seq_echo
+        if echo == self._last_echo_checked:
+            return
+        self._last_echo_checked = echo
+        expected = int(self._sent_digest[echo])
+        if expected >= 0 and expected != frame.cmd_digest_echo:
+            self.stats.digest_mismatch_seqs.add(echo)
+
+    # -------------------------------------------------------------------------- exit
+    def _install_signal_handlers(self) -> Callable[[], None]:
+        if threading.current_thread() is not threading.main_thread():
+            return lambda: None
+        previous = signal.getsignal(signal.SIGTERM)
+
+        def on_sigterm(signum: int, _frame: FrameType | None) -> None:
+            self.request_stop("SIGTERM")
+
+        signal.signal(signal.SIGTERM, on_sigterm)
+
+        def restore() -> None:
+            signal.signal(signal.SIGTERM, previous)
+
+        return restore
+
+    def _shutdown(self, restore_signals: Callable[[], None]) -> None:
+        in_main = threading.current_thread() is threading.main_thread()
+        previous_int = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
+        try:
+            self._send_exit_disables()
+        finally:
+            self.mode = Mode.STOPPED
+            self.transport.close()
+            try:
+                if self.telemetry is not None:
+                    self.telemetry.close()
+            finally:
+                restore_signals()
+                if previous_int is not None:
+                    signal.signal(signal.SIGINT, previous_int)
+
+    def _send_exit_disables(self) -> None:
+        """Disable frames until the board confirms it is disarmed (bounded)."""
+        if not self.transport.is_open:
+            return
+        cfg = self.config
+        wait_s = cfg.lockstep_timeout_s if cfg.lockstep else 3 * self.timing.period_s
+        first_disable_seq: int | None = None
+        try:
+            for n in range(cfg.exit_max_disable_frames):
+                seq = self._send_command(0, np.zeros(NUM_WHEELS))
+                if first_disable_seq is None:
+                    first_disable_seq = seq
+                end = time.perf_counter() + wait_s
+                confirmed = False
+                while time.perf_counter() < end and not confirmed:
+                    data = self.transport.read(end - time.perf_counter())
+                    for frame in self._decoder.feed(data) if data else ():
+                        if (
+                            isinstance(frame, proto.StateFrame)
+                            and not frame.status & proto.STATUS_ARMED
+                            and not seq_newer(first_disable_seq, frame.cmd_seq_echo)
+                        ):
+                            confirmed = True
+                if confirmed and n + 1 >= cfg.exit_min_disable_frames:
+                    return
+        except TransportError:
+            return  # nothing more can be sent; the board's watchdog disarms it
+
+
+def _finite_state(frame: Any) -> bool:
+    values = [*frame.omega_rad_s, *frame.tau_nm, frame.theta_a_rad, frame.theta_b_rad]
+    values += [frame.tilt_pitch_rad, frame.tilt_roll_rad]
+    return len(frame.omega_rad_s) == NUM_WHEELS and all(math.isfinite(v) for v in values)

@@ -1,0 +1,52 @@
+"""Counters of a run: latency distribution, deadline misses, link errors, SAFE entries."""
+
+from __future__ import annotations
+
+from array import array
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class RunStats:
+    cycles: int = 0  # loop cycles: each ends with a good state, a bad frame or a timeout
+    control_steps: int = 0  # controller steps (RUN cycles)
+    states_ok: int = 0
+    states_skipped: int = 0  # good but superseded by a newer one read in the same batch
+    stale_states: int = 0  # duplicates and reordered old frames, never used
+    crc_errors: int = 0
+    framing_errors: int = 0
+    timeouts: int = 0
+    seq_gaps: int = 0  # board state sequence numbers never seen
+    safe_entries: int = 0
+    max_ms_to_safe: float = 0.0
+    max_frames_to_safe: int = 0
+    board_resets_seen: int = 0
+    reconnects: int = 0
+    transport_errors: int = 0
+    encode_errors: int = 0
+    digest_mismatch_seqs: set[int] = field(default_factory=set)
+    commands_sent: int = 0
+    deadline_misses: int = 0
+    latency_s: array = field(default_factory=lambda: array("d"))
+
+    def latency_summary_us(self) -> dict[str, float]:
+        if not self.latency_s:
+            return {"p50": 0.0, "p99": 0.0, "max": 0.0, "mean": 0.0, "n": 0}
+        lat = np.frombuffer(self.latency_s, dtype=np.float64) * 1e6
+        return {
+            "p50": round(float(np.percentile(lat, 50)), 1),
+            "p99": round(float(np.percentile(lat, 99)), 1),
+            "max": round(float(lat.max()), 1),
+            "mean": round(float(lat.mean()), 1),
+            "n": int(lat.size),
+        }
+
+    def live_line(self, mode: str) -> str:
+        lat = self.latency_summary_us()
+        return (
+            f"[{mode}] cycles={self.cycles} lat_us p50={lat['p50']:.0f} p99={lat['p99']:.0f} "
+            f"max={lat['max']:.0f} misses={self.deadline_misses} crc={self.crc_errors} "
+            f"gaps={self.seq_gaps} safe={self.safe_entries}"
+        )

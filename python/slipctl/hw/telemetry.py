@@ -1,0 +1,135 @@
+"""Telemetry off the control path: the loop enqueues rows, a writer thread writes them.
+
+The queue is unbounded so logging never blocks or drops a row; ``close`` drains it and
+flushes, and the runner calls it on every exit path, so nothing logged is lost on Ctrl-C,
+SIGTERM or an exception. The writer also flushes every ``flush_every_s`` so a hard kill
+loses at most that much. CSV for ``.csv`` paths, MCAP (JSON messages) for ``.mcap``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import queue
+import threading
+import time
+from collections.abc import Sequence
+from typing import IO
+
+NUM_WHEELS = 7
+COLUMNS: tuple[str, ...] = (
+    "t_s",
+    "cycle",
+    "mode",
+    "state_seq",
+    "cmd_seq",
+    "status",
+    *(f"omega{i + 1}_rad_s" for i in range(NUM_WHEELS)),
+    *(f"tau{i + 1}_nm" for i in range(NUM_WHEELS)),
+    "latency_us",
+)
+
+_STOP = object()
+
+
+class _CsvSink:
+    def __init__(self, path: str) -> None:
+        self._fh: IO[str] = open(path, "w", newline="")  # noqa: SIM115 - closed in close()
+        self._csv = csv.writer(self._fh)
+        self._csv.writerow(COLUMNS)
+
+    def write(self, row: Sequence[object]) -> None:
+        self._csv.writerow(row)
+
+    def flush(self) -> None:
+        self._fh.flush()
+
+    def close(self) -> None:
+        self._fh.close()
+
+
+class _McapSink:
+    def __init__(self, path: str) -> None:
+        from mcap.writer import Writer
+
+        self._fh = open(path, "wb")  # noqa: SIM115 - closed in close()
+        self._writer = Writer(self._fh)
+        self._writer.start(profile="", library="slipctl.hw")
+        schema = {"type": "object", "properties": {c: {} for c in COLUMNS}}
+        schema_id = self._writer.register_schema(
+            name="slipctl.hw.Cycle", encoding="jsonschema", data=json.dumps(schema).encode()
+        )
+        self._channel = self._writer.register_channel(
+            topic="/slipctl/cycle", message_encoding="json", schema_id=schema_id
+        )
+
+    def write(self, row: Sequence[object]) -> None:
+        t_ns = int(float(row[0]) * 1e9)  # type: ignore[arg-type]
+        data = json.dumps(dict(zip(COLUMNS, row, strict=True))).encode()
+        self._writer.add_message(self._channel, log_time=t_ns, data=data, publish_time=t_ns)
+
+    def flush(self) -> None:
+        self._fh.flush()
+
+    def close(self) -> None:
+        self._writer.finish()
+        self._fh.close()
+
+
+class TelemetryWriter:
+    """Queue plus writer thread; ``log`` costs one queue put on the control path."""
+
+    def __init__(self, path: str, flush_every_s: float = 0.2) -> None:
+        if path.endswith(".mcap"):
+            self._sink: _CsvSink | _McapSink = _McapSink(path)
+        elif path.endswith(".csv"):
+            self._sink = _CsvSink(path)
+        else:
+            raise ValueError(f"telemetry log {path!r}: use a .csv or .mcap file name")
+        self.path = path
+        self.rows_written = 0
+        self.rows_logged = 0
+        self._flush_every_s = flush_every_s
+        self._queue: queue.SimpleQueue[object] = queue.SimpleQueue()
+        self._closed = False
+        self.error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="telemetry", daemon=True)
+        self._thread.start()
+
+    def log(self, row: Sequence[object]) -> None:
+        if self._closed:
+            return
+        self.rows_logged += 1
+        self._queue.put(row)
+
+    def _run(self) -> None:
+        last_flush = time.monotonic()
+        try:
+            while True:
+                try:
+                    item = self._queue.get(timeout=self._flush_every_s)
+                except queue.Empty:
+                    item = None
+                if item is _STOP:
+                    break
+                if item is not None:
+                    self._sink.write(item)  # type: ignore[arg-type]
+                    self.rows_written += 1
+                now = time.monotonic()
+                if now - last_flush >= self._flush_every_s:
+                    self._sink.flush()
+                    last_flush = now
+        except BaseException as exc:  # reported by close(); the control loop must not die
+            self.error = exc
+        finally:
+            self._sink.close()
+
+    def close(self, timeout_s: float = 30.0) -> None:
+        """Write everything still queued, flush, close the file."""
+        if self._closed:
+            return
+        self._closed = True
+        self._queue.put(_STOP)
+        self._thread.join(timeout_s)
+        if self.error is not None:
+            raise RuntimeError(f"telemetry writer for {self.path} failed: {self.error}")
