@@ -114,7 +114,7 @@ class WorldParams:
     # Control period of the paper's PID loop (1 kHz) and physics substeps per
     # control tick, chosen by tests/test_sim_convergence.py.
     control_period_s: float = 0.001
-    substeps: int = 2
+    substeps: int = 1
 
     @property
     def physics_dt_s(self) -> float:

@@ -40,14 +40,14 @@ SETTLE_S = 0.2
 class Truth:
     """Ground truth of one control tick, per axle (front, middle, rear)."""
 
-    normal_n: np.ndarray
-    tangential_n: np.ndarray
+    normal_n: tuple[float, float, float]
+    tangential_n: tuple[float, float, float]
     # Hub speed along the contact tangent and wheel spin (world frame), forward +.
-    hub_speed_m_s: np.ndarray
-    omega_abs_rad_s: np.ndarray
-    omega_rel_rad_s: np.ndarray
+    hub_speed_m_s: tuple[float, float, float]
+    omega_abs_rad_s: tuple[float, float, float]
+    omega_rel_rad_s: tuple[float, float, float]
     # Forward torque each axle received after the motor limits, averaged.
-    tau_axle_nm: np.ndarray
+    tau_axle_nm: tuple[float, float, float]
     config: Configuration
 
 
@@ -82,9 +82,14 @@ class VehiclePlant:
         self.world.time_s = 0.0
         self._enc_angle = [self._rel_angle(i) for i in range(3)]
         # The last settling step's contact forces: the vehicle at rest.
-        self._tick_normal = np.array([a.contact.normal_n for a in self.world.axles])
-        self._tick_tangential = np.array([a.contact.tangential_n for a in self.world.axles])
-        self._tick_tau = np.zeros(3)
+        front, middle, rear = self.world.axles
+        self._tick_normal = (front.contact.normal_n, middle.contact.normal_n, rear.contact.normal_n)
+        self._tick_tangential = (
+            front.contact.tangential_n,
+            middle.contact.tangential_n,
+            rear.contact.tangential_n,
+        )
+        self._tick_tau = (0.0, 0.0, 0.0)
         self.truth = self._truth()
         return self._sensors(self.world_params.control_period_s)
 
@@ -99,23 +104,30 @@ class VehiclePlant:
         tau_sum = [0.0, 0.0, 0.0]
         wheel_sum = [0.0] * NUM_WHEELS
         axles = self.world.axles
+        front, middle, rear = axles
         for _ in range(n):
-            omega = [a.omega_rel_fwd_rad_s for a in axles]
-            axle_tau = [0.0, 0.0, 0.0]
-            for w, (ax, sign) in enumerate(WHEEL_AXLE):
-                speed = omega[ax] * sign if ax is not None else 0.0
-                tau = limited_torque_nm(cmd[w], speed, motor)
-                wheel_sum[w] += tau
-                if ax is not None:
-                    axle_tau[ax] += sign * tau
-            self.world.step((axle_tau[0], axle_tau[1], axle_tau[2]), dt)
+            w_f = front.omega_rel_fwd_rad_s
+            w_r = rear.omega_rel_fwd_rad_s
+            # Each wheel against its own motor's line, at its own speed (3, 7 mirrored).
+            t1 = limited_torque_nm(cmd[0], w_f, motor)
+            t3 = limited_torque_nm(cmd[2], -w_f, motor)
+            t4 = limited_torque_nm(cmd[3], middle.omega_rel_fwd_rad_s, motor)
+            t5 = limited_torque_nm(cmd[4], w_r, motor)
+            t7 = limited_torque_nm(cmd[6], -w_r, motor)
+            # Lateral wheels 2 and 6 stand still in x; their torque moves nothing.
+            t2 = limited_torque_nm(cmd[1], 0.0, motor)
+            t6 = limited_torque_nm(cmd[5], 0.0, motor)
+            axle_tau = (t1 - t3, t4, t5 - t7)
+            self.world.step(axle_tau, dt)
+            for w, t in enumerate((t1, t2, t3, t4, t5, t6, t7)):
+                wheel_sum[w] += t
             for i, a in enumerate(axles):
                 normal[i] += a.contact.normal_n
                 tangential[i] += a.contact.tangential_n
                 tau_sum[i] += axle_tau[i]
-        self._tick_normal = np.array(normal) / n
-        self._tick_tangential = np.array(tangential) / n
-        self._tick_tau = np.array(tau_sum) / n
+        self._tick_normal = (normal[0] / n, normal[1] / n, normal[2] / n)
+        self._tick_tangential = (tangential[0] / n, tangential[1] / n, tangential[2] / n)
+        self._tick_tau = (tau_sum[0] / n, tau_sum[1] / n, tau_sum[2] / n)
         self._tau_wheel_nm = np.array(wheel_sum) / n
         self.truth = self._truth()
         return self._sensors(dt_s)
@@ -127,21 +139,19 @@ class VehiclePlant:
         return -(a.body.angle - a.chassis.angle)
 
     def _truth(self) -> Truth:
-        w = self.world
-        hubs = [w.hub(a) for a in w.axles]
-        hub_speed = []
-        for a in w.axles:
-            vx, vy = a.body.velocity
-            hub_speed.append(vx * math.cos(a.gamma_rad) + vy * math.sin(a.gamma_rad))
+        f, m, r = self.world.axles
+        hub_speed = tuple(
+            a.vx * math.cos(a.gamma_rad) + a.vy * math.sin(a.gamma_rad) for a in (f, m, r)
+        )
         cfg = configuration(
-            hubs[1], hubs[0], hubs[2], w.middle.gamma_rad, w.front.gamma_rad, w.rear.gamma_rad
+            (m.x, m.y), (f.x, f.y), (r.x, r.y), m.gamma_rad, f.gamma_rad, r.gamma_rad
         )
         return Truth(
             normal_n=self._tick_normal,
             tangential_n=self._tick_tangential,
-            hub_speed_m_s=np.array(hub_speed),
-            omega_abs_rad_s=np.array([a.omega_abs_fwd_rad_s for a in w.axles]),
-            omega_rel_rad_s=np.array([a.omega_rel_fwd_rad_s for a in w.axles]),
+            hub_speed_m_s=hub_speed,  # type: ignore[arg-type]
+            omega_abs_rad_s=(-f.w, -m.w, -r.w),
+            omega_rel_rad_s=(f.omega_rel_fwd_rad_s, m.omega_rel_fwd_rad_s, r.omega_rel_fwd_rad_s),
             tau_axle_nm=self._tick_tau,
             config=cfg,
         )

@@ -69,16 +69,20 @@ class Axle:
     contact: ContactSums = field(default_factory=ContactSums)
     # Surface angle last seen under this wheel (kept while it is in the air).
     gamma_rad: float = 0.0
-
-    @property
-    def omega_rel_fwd_rad_s(self) -> float:
-        """Spin relative to its chassis, forward positive (what the encoder sees)."""
-        return -(self.body.angular_velocity - self.chassis.angular_velocity)
+    # State after the last step, read once per step (pymunk property reads are
+    # the simulator's main cost): hub position and velocity, pymunk spin.
+    x: float = 0.0
+    y: float = 0.0
+    vx: float = 0.0
+    vy: float = 0.0
+    w: float = 0.0
+    # Spin relative to its chassis, forward positive (what the encoder sees).
+    omega_rel_fwd_rad_s: float = 0.0
 
     @property
     def omega_abs_fwd_rad_s(self) -> float:
         """Spin in the world frame, forward positive (what rolling relates to)."""
-        return -self.body.angular_velocity
+        return -self.w
 
 
 class VehicleWorld:
@@ -164,6 +168,7 @@ class VehicleWorld:
             self.space.add(body, shape, pivot)
             self.axles.append(Axle(name, body, chassis, wheels))
 
+        self.snapshot()
         joint = pymunk.PivotJoint(self.rear_body, self.front_body, middle)
         joint.collide_bodies = False
         limit = pymunk.RotaryLimitJoint(
@@ -177,13 +182,12 @@ class VehicleWorld:
     def _pre_solve(self, arbiter: pymunk.Arbiter, space: pymunk.Space, axle: Axle) -> None:
         # Slip of the wheel's material point at the contact, p = hub + r·n
         # (n points from the wheel into the ground).
-        body = axle.body
+        # Chipmunk calls pre_solve before it integrates velocities, so the
+        # state of the last snapshot is the state the solver starts from.
         nx, ny = arbiter.normal
-        w = body.angular_velocity
-        r = self.vehicle.wheel_radius_m
-        vx, vy = body.velocity
-        px = vx - w * r * ny
-        py = vy + w * r * nx
+        wr = axle.w * self.vehicle.wheel_radius_m
+        px = axle.vx - wr * ny
+        py = axle.vy + wr * nx
         vn = px * nx + py * ny
         slip = math.hypot(px - vn * nx, py - vn * ny)
         world = self.world
@@ -221,7 +225,19 @@ class VehicleWorld:
         self._contact_dt_s = dt_s
         self.space.step(dt_s)
         self.time_s += dt_s
+        self.snapshot()
+
+    def snapshot(self) -> None:
+        """Read the state every user of this step needs, once."""
+        w_front = self.front_body.angular_velocity
+        w_rear = self.rear_body.angular_velocity
         for axle in self.axles:
+            body = axle.body
+            axle.x, axle.y = body.position
+            axle.vx, axle.vy = body.velocity
+            axle.w = body.angular_velocity
+            chassis_w = w_front if axle.chassis is self.front_body else w_rear
+            axle.omega_rel_fwd_rad_s = chassis_w - axle.w
             if axle.contact.contacts:
                 axle.gamma_rad = axle.contact.gamma_rad
 
@@ -238,8 +254,7 @@ class VehicleWorld:
         return self.rear_body.angle
 
     def hub(self, axle: Axle) -> tuple[float, float]:
-        x, y = axle.body.position
-        return (x, y)
+        return (axle.x, axle.y)
 
     def energy_j(self) -> float:
         """Kinetic plus potential energy of every body."""

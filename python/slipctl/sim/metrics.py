@@ -1,0 +1,140 @@
+"""Eq. (8)–(9) and the other figures of merit, from a run's ground truth.
+
+Per wheel (front, middle, rear axle), over the **climb window**: from the tick
+the front wheel's rim reaches the obstacle (front hub x + r ≥ obstacle start)
+to the tick the rear hub is half a radius onto the plateau, or the end of the
+run if it never gets there. On flat ground (no obstacle) the window is the
+whole run after ``FLAT_SKIP_S`` of start-up transient.
+
+A sample counts for a wheel when it touches (normal force > ``CONTACT_MIN_N``)
+and its rim speed |r·ω| > ``RIM_SPEED_MIN_M_S`` (eq. (8) divides by r·ω).
+
+* slip ratio s = (r·ω − v)/(r·ω): ω the wheel's spin in the world frame
+  (forward positive), v its hub speed along the contact tangent; the mean over
+  counted samples, in [−1, 1] (a locked wheel sliding forward would be −∞).
+* slip distance ∫|r·ω − v| dt over counted samples [m].
+* power ratio (the force transmit ratio reported as Table II's t_i):
+  ∫F_t·v dt / ∫τ·ω_rel dt over counted samples where the motor drives
+  (τ·ω_rel > 0): traction power delivered to the vehicle over the motors'
+  mechanical output power.
+* force ratio ∫F_t·r dt / ∫τ dt over the same samples, beside it.
+* traction used: mean F_t/(μ_s·N) over counted samples.
+* energy: ∫Σ max(τ·ω_rel, 0) dt over the whole run, all axles [J].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from slipctl.sim.closed_loop import FRONT, REAR, Record
+
+CONTACT_MIN_N = 2.0
+RIM_SPEED_MIN_M_S = 0.02
+FLAT_SKIP_S = 1.0
+AXLE_NAMES = ("front", "middle", "rear")
+
+
+@dataclass
+class WheelMetrics:
+    slip_ratio: float
+    slip_distance_m: float
+    power_ratio: float
+    force_ratio: float
+    traction_used: float
+    samples: int
+
+
+@dataclass
+class RunMetrics:
+    controller: str
+    obstacle: str
+    success: bool
+    stalled: bool
+    climb_time_s: float
+    energy_j: float
+    window_s: float
+    wheels: dict[str, WheelMetrics]
+    slip_ratio_avg: float
+    power_ratio_avg: float
+    force_ratio_avg: float
+    max_height_m: float
+    mean_c: float
+
+    def to_dict(self) -> dict[str, object]:
+        d = asdict(self)
+        return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in d.items()}
+
+
+def climb_window(rec: Record) -> np.ndarray:
+    """Boolean mask of the ticks the metrics are taken over."""
+    r = rec.vehicle.wheel_radius_m
+    ob = rec.obstacle
+    if ob.height_m <= 0.0:
+        return rec.time_s >= FLAT_SKIP_S
+    started = rec.hub_xy_m[:, FRONT, 0] + r >= ob.start_x_m
+    not_done = rec.hub_xy_m[:, REAR, 0] <= ob.top_start_x_m + 0.5 * r
+    return started & not_done
+
+
+def _ratio(num: float, den: float) -> float:
+    return num / den if abs(den) > 1e-12 else float("nan")
+
+
+def wheel_metrics(rec: Record, axle: int, window: np.ndarray) -> WheelMetrics:
+    r = rec.vehicle.wheel_radius_m
+    mu_s = rec.world.mu_static
+    dt = rec.world.control_period_s
+    omega = rec.omega_abs_rad_s[:, axle]
+    v = rec.hub_speed_m_s[:, axle]
+    rim = r * omega
+    normal = rec.normal_n[:, axle]
+    ft = rec.tangential_n[:, axle]
+    tau = rec.tau_axle_nm[:, axle]
+    omega_rel = rec.omega_rel_rad_s[:, axle]
+    counted = window & (normal > CONTACT_MIN_N) & (np.abs(rim) > RIM_SPEED_MIN_M_S)
+    if not counted.any():
+        nan = float("nan")
+        return WheelMetrics(nan, 0.0, nan, nan, nan, 0)
+    slip = np.clip((rim[counted] - v[counted]) / rim[counted], -1.0, 1.0)
+    driving = counted & (tau * omega_rel > 0.0)
+    return WheelMetrics(
+        slip_ratio=float(slip.mean()),
+        slip_distance_m=float(np.abs(rim[counted] - v[counted]).sum() * dt),
+        power_ratio=_ratio(float((ft * v)[driving].sum()), float((tau * omega_rel)[driving].sum())),
+        force_ratio=_ratio(float((ft * r)[driving].sum()), float(tau[driving].sum())),
+        traction_used=float((ft[counted] / (mu_s * normal[counted])).mean()),
+        samples=int(counted.sum()),
+    )
+
+
+def run_metrics(rec: Record) -> RunMetrics:
+    window = climb_window(rec)
+    wheels = {name: wheel_metrics(rec, i, window) for i, name in enumerate(AXLE_NAMES)}
+    dt = rec.world.control_period_s
+    power = np.clip(rec.tau_axle_nm * rec.omega_rel_rad_s, 0.0, None)
+    first = np.flatnonzero(window)
+    start_s = float(rec.time_s[first[0]]) if first.size else float("nan")
+    climb_time = rec.success_time_s - start_s if rec.success else float("nan")
+
+    def avg(key: str) -> float:
+        vals = [getattr(w, key) for w in wheels.values()]
+        return float(np.mean(vals)) if all(np.isfinite(vals)) else float("nan")
+
+    return RunMetrics(
+        controller=rec.controller,
+        obstacle=rec.obstacle.describe(),
+        success=rec.success,
+        stalled=rec.stalled,
+        climb_time_s=climb_time,
+        energy_j=float(power.sum() * dt),
+        window_s=float(window.sum() * dt),
+        wheels=wheels,
+        slip_ratio_avg=avg("slip_ratio"),
+        power_ratio_avg=avg("power_ratio"),
+        force_ratio_avg=avg("force_ratio"),
+        max_height_m=float(rec.hub_xy_m[:, REAR, 1].max() - rec.vehicle.wheel_radius_m),
+        mean_c=float(rec.c[window].mean()) if window.any() else float("nan"),
+    )
