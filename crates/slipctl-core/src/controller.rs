@@ -131,6 +131,7 @@ impl<const N: usize> Controller<N> {
     /// One control period. Never fails, allocates or panics; a non-finite input
     /// gives [`Outputs::safe`] with `NONFINITE_INPUT` and leaves the PID state as
     /// it was, so one bad sample does not poison the integrators.
+    #[cfg_attr(feature = "no-panic", no_panic::no_panic)]
     pub fn step(&mut self, inputs: &Inputs<N>) -> Outputs<N> {
         if !inputs.is_finite() {
             return Outputs::safe(Status(Status::NONFINITE_INPUT));
@@ -150,22 +151,26 @@ impl<const N: usize> Controller<N> {
             .layout
             .iter()
             .zip(&inputs.omega_rad_s)
-            .zip(&mut self.pids);
-        for (i, ((geometry, &omega), pid)) in wheels.enumerate() {
-            let reference = geometry.omega_ref_rad_s(
+            .zip(&mut self.pids)
+            .zip(&mut out.omega_ref_rad_s)
+            .zip(&mut out.p_nm)
+            .zip(&mut out.i_nm)
+            .zip(&mut out.d_nm)
+            .zip(&mut out.tau_nm);
+        for (((((((geometry, &omega), pid), reference), p), i), d), tau) in wheels {
+            *reference = geometry.omega_ref_rad_s(
                 &factors,
                 cfg.r1_m,
                 cfg.r2_m,
                 cfg.wheel_radius_m,
                 &inputs.twist,
             );
-            let terms = pid.update(&self.coefficients, reference, omega);
+            let terms = pid.update(&self.coefficients, *reference, omega);
             limited |= terms.saturated;
-            out.omega_ref_rad_s[i] = reference;
-            out.p_nm[i] = terms.p_nm;
-            out.i_nm[i] = terms.i_nm;
-            out.d_nm[i] = terms.d_nm;
-            out.tau_nm[i] = terms.output_nm;
+            *p = terms.p_nm;
+            *i = terms.i_nm;
+            *d = terms.d_nm;
+            *tau = terms.output_nm;
         }
         out.status.set_if(Status::TORQUE_LIMITED, limited);
 

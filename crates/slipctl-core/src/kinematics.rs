@@ -120,6 +120,7 @@ fn guarded_ratio(num: f32, den: f32, cos_floor: f32) -> (f32, bool) {
 impl Factors {
     /// Evaluates the factors at `body`. `cos_floor` must be in (0, 1]; the
     /// configuration builder guarantees it for the controller.
+    #[cfg_attr(feature = "no-panic", no_panic::no_panic)]
     pub fn at(body: &BodyConfiguration, cos_floor: f32) -> Self {
         let BodyConfiguration {
             theta_a_rad: a,

@@ -83,6 +83,12 @@ pub struct PidTerms {
     pub saturated: bool,
 }
 
+/// `v` held within ±`bound`. Unlike `f32::clamp` it has no panic path (clamp
+/// asserts min ≤ max), which keeps the step provably panic-free.
+fn limit(v: f32, bound: f32) -> f32 {
+    v.max(-bound).min(bound)
+}
+
 /// The state of one wheel's PID.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Pid {
@@ -114,6 +120,7 @@ impl Pid {
     }
 
     /// One control period: reference and measurement in rad/s.
+    #[cfg_attr(feature = "no-panic", no_panic::no_panic)]
     pub fn update(
         &mut self,
         k: &PidCoefficients,
@@ -138,10 +145,10 @@ impl Pid {
         if !winding_up {
             self.integral_nm = candidate;
         }
-        self.integral_nm = self.integral_nm.clamp(-k.limit, k.limit);
+        self.integral_nm = limit(self.integral_nm, k.limit);
 
         let sum = p + self.integral_nm + d;
-        let output = sum.clamp(-k.limit, k.limit);
+        let output = limit(sum, k.limit);
         PidTerms {
             p_nm: p,
             i_nm: self.integral_nm,
@@ -154,8 +161,10 @@ impl Pid {
     /// Back-calculation toward the torque actually applied after coordination:
     /// I += (dt/T_t)·(applied − commanded).
     pub fn track_applied(&mut self, k: &PidCoefficients, commanded_nm: f32, applied_nm: f32) {
-        self.integral_nm += k.track * (applied_nm - commanded_nm);
-        self.integral_nm = self.integral_nm.clamp(-k.limit, k.limit);
+        self.integral_nm = limit(
+            self.integral_nm + k.track * (applied_nm - commanded_nm),
+            k.limit,
+        );
     }
 }
 

@@ -46,6 +46,7 @@ pub struct SlipSummary {
 ///
 /// Every slice must have `omega_ref.len()` elements and every input must be
 /// finite; otherwise nothing is written and an error names the argument.
+#[cfg_attr(feature = "no-panic", no_panic::no_panic)]
 pub fn estimate(
     omega_ref: &[f32],
     omega: &[f32],
@@ -121,7 +122,8 @@ pub fn estimate(
         if *s {
             status.insert(Status::SLIP_DETECTED);
             if m_bar > 0.0 {
-                *ci = (m / m_bar).clamp(params.c_floor, 1.0);
+                // max/min rather than clamp: no panic path.
+                *ci = (m / m_bar).max(params.c_floor).min(1.0);
             } else {
                 status.insert(Status::NONPOSITIVE_MEAN);
             }

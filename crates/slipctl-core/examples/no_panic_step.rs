@@ -1,0 +1,30 @@
+//! Built by `make nopanic` as
+//! `cargo build --release -p slipctl-core --features no-panic --example no_panic_step`:
+//! with the `no-panic` feature, `Controller::step` carries `#[no_panic]`, and this
+//! build fails to link if the optimiser cannot remove every panic path from the
+//! step. (`no-panic` needs unwinding, so this is a std binary; the freestanding
+//! `crates/nostd-check` proves the no_std/no-alloc side.)
+
+use std::hint::black_box;
+
+use slipctl_core::{BodyConfiguration, BodyTwist, ControllerConfig, Inputs};
+
+fn main() {
+    let mut ctl = ControllerConfig::paper()
+        .try_build()
+        .expect("paper config is valid");
+    // Inputs the optimiser cannot see through.
+    let inputs = Inputs::<7> {
+        omega_rad_s: black_box([1.0, 0.0, -1.0, 1.2, 1.0, 0.0, -1.0]),
+        twist: BodyTwist {
+            vx_m_s: black_box(0.25),
+            ..BodyTwist::default()
+        },
+        body: BodyConfiguration {
+            alpha_rad: black_box(0.3),
+            ..BodyConfiguration::default()
+        },
+    };
+    let out = ctl.step(black_box(&inputs));
+    println!("c = {}", out.c);
+}
