@@ -1,0 +1,730 @@
+"""Wire protocol: golden vectors, an independent reference codec, and properties.
+
+The reference codec below (``Ref*``) is written from docs/protocol.md with PyPI ``cobs``,
+``zlib`` and ``struct`` only; it shares no code with the Rust crate. It generated
+``tests/golden/protocol_vectors.json`` (``python tests/test_protocol.py --regen``), which the
+Rust tests (crates/slipctl-proto/tests/golden.rs) check too, and here it cross-checks the Rust
+decoder on the vectors and on hypothesis-generated frames and byte streams.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import struct
+import sys
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from cobs import cobs
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from slipctl import proto
+
+GOLDEN = Path(__file__).parent / "golden" / "protocol_vectors.json"
+
+# --- reference codec, from docs/protocol.md -------------------------------------------------
+
+MSG_STATE = 0x5A
+MSG_COMMAND = 0xC3
+VERSION = 1
+STATE_LEN = 56  # payload bytes, CRC excluded
+COMMAND_LEN = 20
+MAX_ENCODED = 63  # COBS bytes before the delimiter
+COUNTS = {"omega": 100.0, "tau": 1000.0, "angle": 10000.0}  # counts per unit
+UNITS = {"omega": "rad/s", "tau": "N·m", "angle": "rad"}
+STATE_STRUCT = struct.Struct("<BBHHHIHH7h7h4hHH")
+COMMAND_STRUCT = struct.Struct("<BBHH7h")
+assert STATE_STRUCT.size == STATE_LEN and COMMAND_STRUCT.size == COMMAND_LEN
+CMD_FLAGS_ALL = 0x0003
+STATE_INTS = ("seq", "cmd_seq_echo", "cmd_digest_echo", "board_time_us", "status", "faults")
+ANGLES = ("theta_a_rad", "theta_b_rad", "tilt_pitch_rad", "tilt_roll_rad")
+
+
+class RefEncodeError(ValueError):
+    pass
+
+
+def ref_count(field: str, kind: str, value: float) -> int:
+    """value → i16 count: f32 product, rounded half away from zero, within ±32767."""
+    if not math.isfinite(value):
+        raise RefEncodeError(field)
+    y = float(np.float32(value) * np.float32(COUNTS[kind]))
+    if not math.isfinite(y):
+        raise RefEncodeError(field)
+    c = math.copysign(math.floor(abs(y) + 0.5), y)
+    if abs(c) > 32767:
+        raise RefEncodeError(field)
+    return int(c)
+
+
+def ref_value(kind: str, count: int) -> float:
+    return float(np.float32(count) / np.float32(COUNTS[kind]))
+
+
+def ref_wire(payload: bytes) -> bytes:
+    return cobs.encode(payload + struct.pack("<I", zlib.crc32(payload))) + b"\x00"
+
+
+def ref_state_payload(f: dict) -> bytes:
+    counts = [ref_count(f"omega_rad_s[{i}]", "omega", v) for i, v in enumerate(f["omega_rad_s"])]
+    counts += [ref_count(f"tau_nm[{i}]", "tau", v) for i, v in enumerate(f["tau_nm"])]
+    counts += [ref_count(a, "angle", f[a]) for a in ANGLES]
+    ints = [f[k] for k in STATE_INTS]
+    tail = [f["rx_crc_errors"], f["rx_seq_gaps"]]
+    return STATE_STRUCT.pack(MSG_STATE, VERSION, *ints, *counts, *tail)
+
+
+def ref_command_payload(f: dict) -> bytes:
+    if f["flags"] & ~CMD_FLAGS_ALL:
+        raise RefEncodeError("flags")
+    counts = [ref_count(f"tau_nm[{i}]", "tau", v) for i, v in enumerate(f["tau_nm"])]
+    return COMMAND_STRUCT.pack(MSG_COMMAND, VERSION, f["seq"], f["flags"], *counts)
+
+
+def ref_decode_body(body: bytes) -> tuple[str, dict | None]:
+    """(outcome, fields) for one COBS-decoded frame, checks in the documented order."""
+    if len(body) not in (STATE_LEN + 4, COMMAND_LEN + 4):
+        return "bad_length", None
+    payload, crc = body[:-4], struct.unpack("<I", body[-4:])[0]
+    if zlib.crc32(payload) != crc:
+        return "crc_mismatch", None
+    ty, ver = payload[0], payload[1]
+    if not (
+        (ty == MSG_STATE and len(payload) == STATE_LEN)
+        or (ty == MSG_COMMAND and len(payload) == COMMAND_LEN)
+    ):
+        return "bad_type", None
+    if ver != VERSION:
+        return "bad_version", None
+    if ty == MSG_STATE:
+        v = STATE_STRUCT.unpack(payload)
+        ints, counts, tail = v[2:8], v[8:26], v[26:28]
+        if min(counts) < -32767:
+            return "bad_value", None
+        f = dict(zip(STATE_INTS, ints, strict=True))
+        f["omega_rad_s"] = [ref_value("omega", c) for c in counts[0:7]]
+        f["tau_nm"] = [ref_value("tau", c) for c in counts[7:14]]
+        f.update({a: ref_value("angle", c) for a, c in zip(ANGLES, counts[14:18], strict=True)})
+        f["rx_crc_errors"], f["rx_seq_gaps"] = tail
+        return "ok", {"type": "state", **f}
+    v = COMMAND_STRUCT.unpack(payload)
+    if v[3] & ~CMD_FLAGS_ALL or min(v[4:]) < -32767:
+        return "bad_value", None
+    f = {"seq": v[2], "flags": v[3], "tau_nm": [ref_value("tau", c) for c in v[4:]]}
+    return "ok", {"type": "command", **f}
+
+
+def ref_stream(data: bytes) -> tuple[list[tuple[str, dict | None]], int]:
+    """Outcomes of a whole byte stream, and the bytes left pending at its end."""
+    out: list[tuple[str, dict | None]] = []
+    *chunks, tail = data.split(b"\x00")
+    for chunk in chunks:
+        if len(chunk) > MAX_ENCODED:
+            out.append(("overflow", None))
+        elif chunk:
+            try:
+                body = cobs.decode(chunk)
+            except cobs.DecodeError:
+                out.append(("cobs", None))
+                continue
+            out.append(ref_decode_body(body))
+    if len(tail) > MAX_ENCODED:
+        out.append(("overflow", None))
+        return out, 0
+    return out, len(tail)
+
+
+# --- helpers between the reference dicts and the Rust-backed classes -------------------------
+
+
+def as_dict(frame: proto.StateFrame | proto.CommandFrame) -> dict:
+    if isinstance(frame, proto.StateFrame):
+        d = {k: getattr(frame, k) for k in STATE_INTS + ANGLES + ("rx_crc_errors", "rx_seq_gaps")}
+        d["omega_rad_s"] = frame.omega_rad_s.tolist()
+        d["tau_nm"] = frame.tau_nm.tolist()
+        return {"type": "state", **d}
+    return {
+        "type": "command",
+        "seq": frame.seq,
+        "flags": frame.flags,
+        "tau_nm": frame.tau_nm.tolist(),
+    }
+
+
+def make(kind: str, fields: dict) -> proto.StateFrame | proto.CommandFrame:
+    return proto.StateFrame(**fields) if kind == "state" else proto.CommandFrame(**fields)
+
+
+def rust_stream(data: bytes) -> tuple[list[tuple[str, dict | None]], int]:
+    dec = proto.Decoder()
+    out = [(k, None if f is None else as_dict(f)) for k, f in dec.feed_outcomes(data)]
+    return out, dec.pending
+
+
+def jfloat(v: float | str) -> float:
+    return float(v)  # "nan", "inf", "-inf" are written as strings: JSON has no such numbers
+
+
+# --- golden vectors ----------------------------------------------------------------------------
+
+
+def _vectors() -> dict:
+    return json.loads(GOLDEN.read_text())
+
+
+VECTORS = _vectors() if GOLDEN.exists() else {"frames": [], "streams": [], "encode_errors": []}
+
+
+@pytest.mark.parametrize("vec", VECTORS["frames"], ids=lambda v: v["name"])
+def test_golden_frame_encodes_to_exact_bytes(vec):
+    frame = make(vec["type"], vec["fields"])
+    wire = frame.encode()
+    assert wire.hex() == vec["wire_hex"]
+    ref_payload = (ref_state_payload if vec["type"] == "state" else ref_command_payload)(
+        vec["fields"]
+    )
+    assert ref_payload.hex() == vec["payload_hex"]
+    assert ref_wire(ref_payload).hex() == vec["wire_hex"]
+    assert zlib.crc32(ref_payload) == vec["crc32"]
+    assert len(wire) <= proto.MAX_WIRE_LEN
+
+
+@pytest.mark.parametrize("vec", VECTORS["frames"], ids=lambda v: v["name"])
+def test_golden_frame_decodes_to_quantised_values(vec):
+    wire = bytes.fromhex(vec["wire_hex"])
+    frames = proto.Decoder().feed(wire)
+    assert len(frames) == 1
+    got = as_dict(frames[0])
+    assert got == {"type": vec["type"], **vec["decoded"]}
+    assert ref_stream(wire) == ([("ok", got)], 0)
+    if vec["type"] == "command":
+        assert proto.command_digest(make("command", vec["fields"])) == vec["digest"]
+        assert vec["digest"] == zlib.crc32(bytes.fromhex(vec["payload_hex"])) & 0xFFFF
+
+
+@pytest.mark.parametrize("vec", VECTORS["streams"], ids=lambda v: v["name"])
+def test_golden_stream_outcomes(vec):
+    data = bytes.fromhex(vec["stream_hex"])
+    outcomes, pending = rust_stream(data)
+    assert [k for k, _ in outcomes] == vec["outcomes"]
+    assert [f["seq"] for _, f in outcomes if f is not None] == vec["ok_seqs"]
+    assert pending == vec["pending"]
+    assert (outcomes, pending) == ref_stream(data)
+    # Byte by byte gives the same result as one read.
+    dec = proto.Decoder()
+    kinds = [k for b in data for k, _ in dec.feed_outcomes(bytes([b]))]
+    assert kinds == vec["outcomes"]
+
+
+@pytest.mark.parametrize("vec", VECTORS["encode_errors"], ids=lambda v: v["name"])
+def test_golden_encode_errors_name_the_field(vec):
+    fields = dict(vec["fields"])
+    for k, v in fields.items():
+        if isinstance(v, list):
+            fields[k] = [jfloat(x) for x in v]
+        elif isinstance(v, str):
+            fields[k] = jfloat(v)
+    frame = make(vec["type"], fields)
+    with pytest.raises(proto.ProtocolError, match=vec["message_prefix"].replace("[", r"\[")):
+        frame.encode()
+    assert isinstance(proto.ProtocolError("x"), ValueError)
+    payload = ref_state_payload if vec["type"] == "state" else ref_command_payload
+    with pytest.raises(RefEncodeError):
+        payload(fields)
+
+
+def test_golden_file_is_what_the_reference_codec_makes():
+    # Regenerating must reproduce the committed file exactly: the vectors are not hand-edited.
+    assert build_vectors() == _vectors()
+
+
+def test_golden_covers_every_outcome():
+    seen = {k for v in VECTORS["streams"] for k in v["outcomes"]}
+    assert seen == {
+        "ok",
+        "crc_mismatch",
+        "bad_length",
+        "cobs",
+        "bad_type",
+        "bad_version",
+        "bad_value",
+        "overflow",
+    }
+
+
+# --- API details ---------------------------------------------------------------------------------
+
+
+def test_contract_constants():
+    assert proto.NUM_WHEELS == 7
+    assert proto.MAX_WIRE_LEN == 64
+    assert proto.STATE_WIRE_LEN == 62 and proto.COMMAND_WIRE_LEN == 26
+    bits = [
+        proto.STATUS_ARMED,
+        proto.STATUS_COMM_LOST,
+        proto.STATUS_WATCHDOG_HOLD,
+        proto.STATUS_WATCHDOG_RAMP,
+        proto.STATUS_TORQUE_CLAMPED,
+        proto.STATUS_JUST_RESET,
+    ]
+    assert len(set(bits)) == 6 and all(b & (b - 1) == 0 for b in bits)
+    assert proto.CMD_ENABLE | proto.CMD_CLEAR_FAULT == CMD_FLAGS_ALL
+    assert proto.status_names(proto.STATUS_ARMED | proto.STATUS_JUST_RESET) == [
+        "ARMED",
+        "JUST_RESET",
+    ]
+    assert proto.fault_names(proto.FAULT_DRIVER_WHEEL[6] | 0x8000) == ["DRIVER_WHEEL6", "BIT15"]
+
+
+def test_frame_arguments_are_checked_at_construction():
+    with pytest.raises(proto.ProtocolError, match="seq"):
+        proto.CommandFrame(seq=65536)
+    with pytest.raises(proto.ProtocolError, match="board_time_us"):
+        proto.StateFrame(board_time_us=-1)
+    with pytest.raises(proto.ProtocolError, match="omega_rad_s must have 7"):
+        proto.StateFrame(omega_rad_s=[0.0] * 6)
+    f = proto.CommandFrame(tau_nm=np.arange(7, dtype=np.float32))
+    assert f.tau_nm.dtype == np.float64 and f.tau_nm[6] == 6.0
+    f.seq = 65535
+    with pytest.raises(proto.ProtocolError, match="seq"):
+        f.seq = 65536
+    assert f.seq == 65535
+
+
+def test_huge_finite_value_is_out_of_range_not_nonfinite():
+    with pytest.raises(proto.ProtocolError, match=r"tau_nm\[2\] = 1e300 is out of range"):
+        proto.encode_command(proto.CommandFrame(tau_nm=[0, 0, 1e300, 0, 0, 0, 0]))
+    with pytest.raises(proto.ProtocolError, match="theta_b_rad = NaN is not finite"):
+        proto.encode_state(proto.StateFrame(theta_b_rad=math.nan))
+
+
+def test_decode_raises_with_the_reason():
+    wire = bytearray(proto.encode_command(proto.CommandFrame(seq=3)))
+    assert proto.decode(bytes(wire)).seq == 3
+    wire[1] ^= 0x01  # the type byte, a data byte in COBS
+    with pytest.raises(proto.ProtocolError, match="crc_mismatch"):
+        proto.decode(bytes(wire))
+
+
+def test_decoder_counters_and_reset():
+    good = proto.encode_state(proto.StateFrame(seq=1))
+    bad = bytearray(good)
+    bad[1] ^= 0x40  # the type byte: caught by the CRC
+    dec = proto.Decoder()
+    assert dec.feed(bytes(bad) + b"\x01\x02\x00" + good[:20]) == []
+    assert (dec.frames_ok, dec.crc_errors, dec.framing_errors, dec.pending) == (0, 1, 1, 20)
+    assert [f.seq for f in dec.feed(good[20:])] == [1]
+    assert dict(dec.error_counts)["cobs"] == 1
+    dec.reset()
+    assert (dec.frames_ok, dec.crc_errors, dec.framing_errors, dec.pending) == (0, 0, 0, 0)
+
+
+# --- properties ---------------------------------------------------------------------------
+
+
+def _in_range(kind: str) -> st.SearchStrategy[float]:
+    # The f32 nearest the limit may round one count past it: those cases check the error path.
+    lim = float(np.float32(32767 / COUNTS[kind]))
+    return st.floats(-lim, lim, allow_nan=False, width=32)
+
+
+u16 = st.integers(0, 0xFFFF)
+states = st.fixed_dictionaries(
+    {
+        "seq": u16,
+        "cmd_seq_echo": u16,
+        "cmd_digest_echo": u16,
+        "board_time_us": st.integers(0, 0xFFFFFFFF),
+        "status": u16,
+        "faults": u16,
+        "omega_rad_s": st.lists(_in_range("omega"), min_size=7, max_size=7),
+        "tau_nm": st.lists(_in_range("tau"), min_size=7, max_size=7),
+        **{a: _in_range("angle") for a in ANGLES},
+        "rx_crc_errors": u16,
+        "rx_seq_gaps": u16,
+    }
+)
+commands = st.fixed_dictionaries(
+    {
+        "seq": u16,
+        "flags": st.integers(0, CMD_FLAGS_ALL),
+        "tau_nm": st.lists(_in_range("tau"), min_size=7, max_size=7),
+    }
+)
+frames = st.one_of(states.map(lambda f: ("state", f)), commands.map(lambda f: ("command", f)))
+
+
+def _wire(kind: str, fields: dict) -> bytes | None:
+    """Reference wire bytes, or None where a value at the edge rounds out of range."""
+    try:
+        payload = (ref_state_payload if kind == "state" else ref_command_payload)(fields)
+    except RefEncodeError:
+        return None
+    return ref_wire(payload)
+
+
+@settings(max_examples=300, deadline=None)
+@given(frames)
+def test_rust_and_reference_agree_on_random_frames(frame):
+    kind, fields = frame
+    ref = _wire(kind, fields)
+    obj = make(kind, fields)
+    if ref is None:
+        with pytest.raises(proto.ProtocolError):
+            obj.encode()
+        return
+    assert obj.encode() == ref
+    outcomes, _ = rust_stream(ref)
+    assert outcomes == ref_stream(ref)[0]
+    assert outcomes[0][0] == "ok"
+    if kind == "command":
+        assert obj.digest() == zlib.crc32(cobs.decode(ref[:-1])[:COMMAND_LEN]) & 0xFFFF
+
+
+@settings(max_examples=150, deadline=None)
+@given(frames, st.data())
+def test_any_single_bit_flip_is_never_accepted(frame, data):
+    wire = _wire(*frame)
+    assume(wire is not None)
+    bit = data.draw(st.integers(0, 8 * len(wire) - 1))
+    bad = bytearray(wire)
+    bad[bit // 8] ^= 1 << (bit % 8)
+    outcomes, pending = rust_stream(bytes(bad))
+    assert all(k != "ok" for k, _ in outcomes)
+    assert (outcomes, pending) == ref_stream(bytes(bad))
+
+
+def test_every_single_bit_flip_of_the_golden_frames_is_rejected():
+    for vec in VECTORS["frames"]:
+        wire = bytes.fromhex(vec["wire_hex"])
+        for bit in range(8 * len(wire)):
+            bad = bytearray(wire)
+            bad[bit // 8] ^= 1 << (bit % 8)
+            outcomes, _ = rust_stream(bytes(bad))
+            assert all(k != "ok" for k, _ in outcomes), (vec["name"], bit)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.binary(max_size=200), frames, frames)
+def test_garbage_before_a_frame_recovers_within_one_frame(garbage, first, second):
+    a, b = _wire(*first), _wire(*second)
+    assume(a is not None and b is not None)
+    outcomes, pending = rust_stream(garbage + a + b)
+    assert pending == 0
+    # The frame after the one the garbage ran into always arrives intact and last.
+    assert outcomes[-1] == ref_stream(b)[0][0]
+    assert outcomes[-1][0] == "ok"
+    assert (outcomes, pending) == ref_stream(garbage + a + b)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.one_of(st.binary(max_size=70), st.just(b"\x00")), max_size=12), st.integers(1, 80)
+)
+def test_rust_and_reference_agree_on_arbitrary_streams(pieces, chunk):
+    data = b"".join(pieces)
+    expect = ref_stream(data)
+    assert rust_stream(data) == expect
+    dec = proto.Decoder()
+    got = []
+    for i in range(0, len(data), chunk):
+        got += [k for k, _ in dec.feed_outcomes(data[i : i + chunk])]
+    assert got == [k for k, _ in expect[0]]
+
+
+@given(u16, st.integers(-32768, 32767))
+def test_sequence_numbers_wrap(seq, step):
+    later = (seq + step) % 65536
+    assert proto.seq_distance(seq, later) == step
+    assert proto.seq_is_newer(seq, later) == (step > 0)
+    assert proto.seq_next(seq) == (seq + 1) % 65536
+
+
+@given(u16, st.lists(st.integers(0, 3), min_size=1, max_size=40))
+def test_seq_tracker_counts_gaps_across_the_wrap(start, skips):
+    t = proto.SeqTracker()
+    assert t.observe(start) == ("first", 0)
+    seq = start
+    for skip in skips:
+        seq = (seq + skip + 1) % 65536
+        assert t.observe(seq) == (("next", 0) if skip == 0 else ("gap", skip))
+        assert t.observe(seq) == ("stale", 0)
+    assert t.gaps == sum(skips) % 65536
+    assert t.last == seq
+
+
+# --- regenerating the golden file -------------------------------------------------------------
+
+
+def _state(**kw: object) -> dict:
+    f: dict = {k: 0 for k in STATE_INTS + ("rx_crc_errors", "rx_seq_gaps")}
+    f.update({a: 0.0 for a in ANGLES})
+    f["omega_rad_s"] = [0.0] * 7
+    f["tau_nm"] = [0.0] * 7
+    f.update(kw)
+    return f
+
+
+def _command(**kw: object) -> dict:
+    f: dict = {"seq": 0, "flags": 0, "tau_nm": [0.0] * 7}
+    f.update(kw)
+    return f
+
+
+FRAME_CASES = [
+    ("state_zero", "state", _state()),
+    (
+        "state_typical",
+        "state",
+        _state(
+            seq=1234,
+            cmd_seq_echo=1233,
+            cmd_digest_echo=0x5A3C,
+            board_time_us=1_234_000,
+            status=0x0001,
+            faults=0,
+            # Running at 0.25 m/s on 66 mm wheels: 3.79 rad/s; wheels 3 and 7 are mirror-mounted,
+            # wheels 2 and 6 lateral (idle in x motion).
+            omega_rad_s=[3.79, 0.0, -3.79, 3.81, 3.78, 0.0, -3.8],
+            tau_nm=[1.25, 0.0, -1.25, 2.5, 0.875, 0.0, -0.875],
+            theta_a_rad=0.0523,
+            theta_b_rad=-0.0175,
+            tilt_pitch_rad=0.1745,
+            tilt_roll_rad=-0.0087,
+            rx_crc_errors=2,
+            rx_seq_gaps=5,
+        ),
+    ),
+    (
+        "state_extremes",
+        "state",
+        _state(
+            seq=65535,
+            cmd_seq_echo=65535,
+            cmd_digest_echo=65535,
+            board_time_us=0xFFFFFFFF,
+            status=0xFFFF,
+            faults=0xFFFF,
+            omega_rad_s=[327.67, -327.67, 327.67, -327.67, 0.01, -0.01, 0.0],
+            tau_nm=[32.767, -32.767, 0.001, -0.001, 32.767, -32.767, 0.0],
+            theta_a_rad=3.2767,
+            theta_b_rad=-3.2767,
+            tilt_pitch_rad=3.14159265,
+            tilt_roll_rad=-3.14159265,
+            rx_crc_errors=65535,
+            rx_seq_gaps=65535,
+        ),
+    ),
+    (
+        "state_rounding",
+        "state",
+        _state(
+            seq=1,
+            # Half an LSB and just below or above it: rounding is half away from zero on the
+            # f32 product.
+            omega_rad_s=[0.005, -0.005, 0.0049, -0.0051, 1.234, -1.235, 0.125],
+            tau_nm=[0.0005, -0.0005, 0.0004999, 0.0015, -0.0025, 1.0 / 3.0, -2.0 / 3.0],
+            theta_a_rad=0.00005,
+            theta_b_rad=-0.00015,
+            tilt_pitch_rad=1e-9,
+            tilt_roll_rad=-1e-9,
+        ),
+    ),
+    ("command_zero", "command", _command()),
+    (
+        "command_typical",
+        "command",
+        _command(seq=1234, flags=0x0001, tau_nm=[1.25, 0.0, -1.25, 2.5, 0.875, 0.0, -0.875]),
+    ),
+    (
+        "command_clear_fault_wrap",
+        "command",
+        _command(seq=65535, flags=0x0003, tau_nm=[32.767, -32.767, 0.001, -0.001, 0.0, 0.5, -0.5]),
+    ),
+]
+
+ENCODE_ERROR_CASES = [
+    (
+        "state_omega_over",
+        "state",
+        _state(omega_rad_s=[0, 0, 0, 327.68, 0, 0, 0]),
+        "omega_rad_s[3] = 327.68 is out of range",
+    ),
+    (
+        "state_count_minus_32768",
+        "state",
+        _state(omega_rad_s=[0, 0, 0, 0, 0, 0, -327.68]),
+        "omega_rad_s[6] = -327.68 is out of range",
+    ),
+    (
+        "state_tau_nan",
+        "state",
+        _state(tau_nm=[0, "nan", 0, 0, 0, 0, 0]),
+        "tau_nm[1] = NaN is not finite",
+    ),
+    (
+        "state_angle_inf",
+        "state",
+        _state(tilt_pitch_rad="inf"),
+        "tilt_pitch_rad = inf is not finite",
+    ),
+    ("state_angle_over", "state", _state(theta_a_rad=3.3), "theta_a_rad = 3.3 is out of range"),
+    (
+        "command_tau_over",
+        "command",
+        _command(tau_nm=[0, 0, 0, 0, 0, 40.0, 0]),
+        "tau_nm[5] = 40 is out of range",
+    ),
+    (
+        "command_tau_neg_inf",
+        "command",
+        _command(tau_nm=["-inf", 0, 0, 0, 0, 0, 0]),
+        "tau_nm[0] = -inf is not finite",
+    ),
+    (
+        "command_undefined_flag",
+        "command",
+        _command(flags=0x0004),
+        "flags = 0x0004 has undefined bits set",
+    ),
+]
+
+
+def _resealed(payload: bytearray) -> bytes:
+    return ref_wire(bytes(payload))
+
+
+def _stream_cases(wires: dict[str, bytes]) -> list[tuple[str, bytes, str]]:
+    st_w, cmd_w = wires["state_typical"], wires["command_typical"]
+    st_p = bytearray(cobs.decode(st_w[:-1])[:STATE_LEN])
+    cmd_p = bytearray(cobs.decode(cmd_w[:-1])[:COMMAND_LEN])
+
+    def first(candidates: list[bytes], want: str) -> bytes:
+        # The first corruption whose outcome is `want`: which byte that is depends on where
+        # COBS put its code bytes, which only the encoder knows.
+        return next(c for c in candidates if [k for k, _ in ref_stream(c)[0]] == [want])
+
+    flips = []
+    for i in range(len(st_w) - 1):
+        bad = bytearray(st_w)
+        bad[i] ^= 0x04
+        flips.append(bytes(bad))
+    flip = first(flips, "crc_mismatch")
+    cobs_flip = first(flips, "cobs")
+    cuts = [cmd_w[:i] + cmd_w[i + 1 :] for i in range(len(cmd_w) - 1)]
+    trunc = first(cuts, "bad_length")
+    trunc_cobs = first(cuts, "cobs")
+    wrong_version, wrong_type, reserved, bad_flag = (bytearray(cmd_p) for _ in range(4))
+    wrong_version[1] = 2
+    wrong_type[0] = MSG_STATE  # a state type byte on a command-length frame
+    struct.pack_into("<h", reserved, 6 + 2 * 4, -32768)
+    struct.pack_into("<H", bad_flag, 4, 0x0081)
+    state_as_command = bytearray(st_p)
+    state_as_command[0] = MSG_COMMAND
+    return [
+        ("two_frames_back_to_back", st_w + cmd_w, "a state and a command in one read"),
+        ("bit_flip_in_data_byte", flip + cmd_w, "one flipped bit: CRC mismatch, next frame fine"),
+        ("bit_flip_in_code_byte", cobs_flip + cmd_w, "a flipped COBS code byte breaks the framing"),
+        ("byte_lost", trunc + cmd_w, "a dropped data byte leaves a short frame"),
+        ("byte_lost_breaks_cobs", trunc_cobs + cmd_w, "a dropped byte that COBS notices"),
+        (
+            "delimiter_lost",
+            cmd_w[:-1] + cmd_w + st_w,
+            "two frames merge into one of a length no type has",
+        ),
+        (
+            "garbage_without_zero",
+            bytes.fromhex("17 42 99 ff 80") + cmd_w + st_w,
+            "garbage glued to the first frame costs that frame only",
+        ),
+        (
+            "garbage_with_zero",
+            bytes.fromhex("17 42 00") + cmd_w + st_w,
+            "garbage that ends in a 0x00 costs no real frame",
+        ),
+        ("start_mid_frame", st_w[30:] + cmd_w, "receiver switched on in the middle of a frame"),
+        ("empty_frames_are_padding", b"\x00\x00" + cmd_w + b"\x00", "0x00 padding is ignored"),
+        (
+            "invalid_cobs",
+            bytes([0x09, 0x01, 0x02, 0x00]) + cmd_w,
+            "a COBS code pointing past the delimiter",
+        ),
+        (
+            "overflow",
+            bytes([0x55]) * 70 + b"\x00" + cmd_w,
+            "70 bytes with no delimiter overflow the 63-byte buffer",
+        ),
+        ("bad_version", _resealed(wrong_version), "valid CRC, protocol version 2"),
+        (
+            "bad_type",
+            _resealed(wrong_type) + _resealed(state_as_command),
+            "valid CRC, a type byte that does not fit the length",
+        ),
+        ("reserved_count", _resealed(reserved), "valid CRC, count -32768 in tau_nm[4]"),
+        ("undefined_flag", _resealed(bad_flag), "valid CRC, command flag bit 7"),
+        ("partial_frame_pending", cmd_w + st_w[:25], "an unfinished frame stays pending"),
+    ]
+
+
+def build_vectors() -> dict:
+    frames_out, wires = [], {}
+    for name, kind, fields in FRAME_CASES:
+        payload = (ref_state_payload if kind == "state" else ref_command_payload)(fields)
+        wire = ref_wire(payload)
+        wires[name] = wire
+        ((outcome, decoded),) = ref_stream(wire)[0]
+        assert outcome == "ok"
+        decoded = dict(decoded)
+        decoded.pop("type")
+        vec = {
+            "name": name,
+            "type": kind,
+            "fields": fields,
+            "payload_hex": payload.hex(),
+            "crc32": zlib.crc32(payload),
+            "wire_hex": wire.hex(),
+            "decoded": decoded,
+        }
+        if kind == "command":
+            vec["digest"] = zlib.crc32(payload) & 0xFFFF
+        frames_out.append(vec)
+    streams = []
+    for name, data, note in _stream_cases(wires):
+        outcomes, pending = ref_stream(data)
+        streams.append(
+            {
+                "name": name,
+                "note": note,
+                "stream_hex": data.hex(),
+                "outcomes": [k for k, _ in outcomes],
+                "ok_seqs": [f["seq"] for _, f in outcomes if f is not None],
+                "pending": pending,
+            }
+        )
+    errors = [
+        {"name": n, "type": k, "fields": f, "message_prefix": m}
+        for n, k, f, m in ENCODE_ERROR_CASES
+    ]
+    return {
+        "about": "slipctl wire protocol v1 golden vectors (docs/protocol.md). Generated by the "
+        "independent reference codec in tests/test_protocol.py (--regen); checked by "
+        "that file and by crates/slipctl-proto/tests/golden.rs. Non-finite inputs are "
+        "strings ('nan', 'inf', '-inf').",
+        "frames": frames_out,
+        "streams": streams,
+        "encode_errors": errors,
+    }
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] == ["--regen"]:
+        GOLDEN.parent.mkdir(parents=True, exist_ok=True)
+        GOLDEN.write_text(json.dumps(build_vectors(), indent=1, ensure_ascii=False) + "\n")
+        print(f"wrote {GOLDEN}")
+    else:
+        print("usage: python tests/test_protocol.py --regen", file=sys.stderr)
+        sys.exit(2)
