@@ -5,7 +5,7 @@
 and ``WheelPlant`` is the simple motor-and-wheel model behind ``slipctl.plant.Plant``.
 """
 
-from firmware_sim.board import AppliedCommand, Board, BoardStats, seq_newer
+from firmware_sim.board import AppliedCommand, AppliedLog, Board, BoardStats
 from firmware_sim.faults import FaultConfig, FaultSpecError, parse_fault_spec
 from firmware_sim.links import PtyLink, SocketLink
 from firmware_sim.params import BoardParams, WheelParams
@@ -15,6 +15,7 @@ from firmware_sim.wheel_plant import WheelPlant
 
 __all__ = [
     "AppliedCommand",
+    "AppliedLog",
     "Board",
     "BoardParams",
     "BoardStats",
@@ -27,5 +28,4 @@ __all__ = [
     "WheelPlant",
     "make_plant",
     "parse_fault_spec",
-    "seq_newer",
 ]

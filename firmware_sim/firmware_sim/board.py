@@ -22,9 +22,13 @@ from slipctl.plant import Plant, Sensors
 _U16 = 0x10000
 
 
-def seq_newer(seq: int, than: int) -> bool:
-    """u16 sequence order with wrap: ``seq`` is ahead of ``than`` by 1..32767."""
-    return 0 < (seq - than) % _U16 < _U16 // 2
+def _saturate(values: object, limit: float) -> tuple[list[float], bool]:
+    """Clip to the wire range; non-finite readings become 0. Says whether anything changed."""
+    arr = np.asarray(values, dtype=float)
+    finite = np.isfinite(arr)
+    clipped = np.clip(np.where(finite, arr, 0.0), -limit, limit)
+    changed = bool(not finite.all() or np.any(np.abs(arr[finite]) > limit))
+    return [float(v) for v in clipped], changed
 
 
 @dataclass(frozen=True)
@@ -106,12 +110,12 @@ class Board:
         self.armed = False
         self.comm_lost = False
         self.just_reset = True
-        self.valid_run = 0
+        self.enable_run = 0
+        self.rx_seq = proto.SeqTracker()
         self.held_tau_nm = np.zeros(NUM_WHEELS)
         self.clamped = False
         self.last_applied: proto.CommandFrame | None = None
         self.last_applied_digest = 0
-        self.last_rx_seq: int | None = None
         self.last_valid_tick: int | None = None
         # Last valid command received at all (even if superseded): what the hardware-safety
         # fixture checks for ENABLE off.
@@ -144,17 +148,28 @@ class Board:
             self.stats.crc_errors += crc
             self.stats.framing_errors += framing
             # A damaged frame breaks the run of good commands that arming requires.
-            self.valid_run = 0
+            self.enable_run = 0
 
     def _receive_command(self, frame: proto.CommandFrame) -> None:
         self.stats.valid_commands += 1
         self.last_valid_command = frame
-        if self.last_rx_seq is not None:
-            if not seq_newer(frame.seq, self.last_rx_seq):
-                self.stats.stale_commands += 1  # duplicate or reordered: never applied
-                return
-            self.stats.seq_gaps += (frame.seq - self.last_rx_seq) % _U16 - 1
-        self.last_rx_seq = frame.seq
+        kind, n = self.rx_seq.observe(frame.seq)
+        if kind == "stale":
+            self.stats.stale_commands += 1  # duplicate or reordered: never applied
+            return
+        if kind == "gap":
+            self.stats.seq_gaps += n
+        # Arming needs ARM_RUN valid ENABLE commands in sequence while nothing is latched.
+        if frame.flags & proto.CMD_CLEAR_FAULT:
+            self.comm_lost = False
+            self.just_reset = False
+            self.enable_run = 0  # the fresh run starts after the clearing command
+        elif not frame.flags & proto.CMD_ENABLE or self.comm_lost or self.just_reset:
+            self.enable_run = 0
+        elif kind == "next":
+            self.enable_run += 1
+        else:
+            self.enable_run = 1
         self._pending = frame  # newest wins: older ones of the same tick are superseded
 
     # -------------------------------------------------------------------------------- tick
@@ -168,7 +183,7 @@ class Board:
             self._apply(cmd)
         wd = self.watchdog.tick(fed=cmd is not None)
         if wd.ramp:
-            self.valid_run = 0  # a link that needed the ramp is not a fresh run of commands
+            self.enable_run = 0  # a link that needed the ramp is not a fresh run of commands
         if wd.expired:
             if not self.comm_lost:
                 self.stats.comm_lost_latches += 1
@@ -177,7 +192,7 @@ class Board:
                 self.stats.max_ms_to_comm_lost = max(self.stats.max_ms_to_comm_lost, since_ms)
             self.comm_lost = True
             self.armed = False
-            self.valid_run = 0
+            self.enable_run = 0
         tau_out = self.held_tau_nm * wd.torque_scale if self.armed else np.zeros(NUM_WHEELS)
         if self.clamped and self.armed:
             self.stats.clamped_ticks += 1
@@ -192,16 +207,10 @@ class Board:
         self.last_applied = cmd
         self.last_applied_digest = proto.command_digest(cmd)
         self.last_valid_tick = self.time_ticks
-        self.just_reset = False
         self.applied.append(self.time_ticks, cmd.seq, cmd.flags, list(cmd.tau_nm))
-        self.valid_run += 1
-        if cmd.flags & proto.CMD_CLEAR_FAULT:
-            if self.comm_lost:
-                self.valid_run = 1  # the fresh run starts with the clearing command
-            self.comm_lost = False
-        if not cmd.flags & proto.CMD_ENABLE:
+        if not cmd.flags & proto.CMD_ENABLE or self.comm_lost or self.just_reset:
             self.armed = False
-        elif not self.comm_lost and self.valid_run >= p.arm_min_valid_cmds:
+        elif self.enable_run >= p.arm_min_valid_cmds:
             self.armed = True
         tau = np.asarray(cmd.tau_nm, dtype=float)
         tau = np.where(np.isfinite(tau), tau, 0.0)
@@ -224,21 +233,28 @@ class Board:
         if self.just_reset:
             status |= proto.STATUS_JUST_RESET
         last = self.last_applied
+        omega, sat_w = _saturate(s.omega_rad_s, proto.OMEGA_MAX_RAD_S)
+        tau, sat_t = _saturate(s.tau_nm, proto.TAU_MAX_NM)
+        angles, sat_a = _saturate(
+            [s.theta_a_rad, s.theta_b_rad, s.alpha_rad, s.tilt_roll_rad], proto.ANGLE_MAX_RAD
+        )
+        # Out-of-range measurements go out saturated and flagged: the host must not use them.
+        faults = proto.FAULT_MEAS_RANGE if (sat_w or sat_t or sat_a) else 0
         return proto.StateFrame(
             seq=self.seq,
             cmd_seq_echo=last.seq if last is not None else 0,
             cmd_digest_echo=self.last_applied_digest,
             board_time_us=(self.time_ticks * round(self.params.tick_s * 1e6)) % (1 << 32),
             status=status,
-            faults=0,
-            omega_rad_s=[float(v) for v in s.omega_rad_s],
-            tau_nm=[float(v) for v in s.tau_nm],
-            theta_a_rad=float(s.theta_a_rad),
-            theta_b_rad=float(s.theta_b_rad),
-            tilt_pitch_rad=float(s.alpha_rad),
-            tilt_roll_rad=float(s.tilt_roll_rad),
+            faults=faults,
+            omega_rad_s=omega,
+            tau_nm=tau,
+            theta_a_rad=angles[0],
+            theta_b_rad=angles[1],
+            tilt_pitch_rad=angles[2],
+            tilt_roll_rad=angles[3],
             rx_crc_errors=self.stats.crc_errors % _U16,
-            rx_seq_gaps=self.stats.seq_gaps % _U16,
+            rx_seq_gaps=self.rx_seq.gaps,
         )
 
     def encode_state(self, frame: proto.StateFrame) -> bytes:

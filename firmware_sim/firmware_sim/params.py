@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from slipctl import proto
+
 NUM_WHEELS = 7
 
 # Each wheel's forward direction in its own positive sense (paper's wheels 1..7): 3 and 7
@@ -60,11 +62,13 @@ class BoardParams:
     """The board firmware's own limits and timing (what the protocol doc promises)."""
 
     tick_s: float = 1e-3
-    # Continuous torque the driver allows; commands beyond it are clamped and flagged.
+    # Continuous torque the driver allows (80 % of stall, for motor heating); commands
+    # beyond it are clamped and flagged STATUS_TORQUE_CLAMPED.
     torque_limit_nm: float = 4.0
-    # Watchdog: hold the last torque this long without a valid command, ...
-    watchdog_hold_ticks: int = 5
+    # Watchdog, from the protocol: hold the last torque this long without a valid command,
+    watchdog_hold_ticks: int = proto.WATCHDOG_HOLD_MS
     # ... then ramp linearly to zero, reaching it at this age, and latch COMM_LOST.
-    watchdog_zero_ticks: int = 20
-    # Valid commands in a row (no CRC error, no watchdog ramp) needed before CMD_ENABLE arms.
-    arm_min_valid_cmds: int = 10
+    watchdog_zero_ticks: int = proto.WATCHDOG_ZERO_MS
+    # Valid in-sequence ENABLE commands (no CRC error, no watchdog ramp, nothing latched)
+    # needed before the board arms.
+    arm_min_valid_cmds: int = proto.ARM_RUN

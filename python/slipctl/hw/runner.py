@@ -35,13 +35,13 @@ import numpy as np
 
 from slipctl import proto
 from slipctl.hw.sentlog import SentLog
-from slipctl.hw.seqnum import SEQ_MOD, seq_gap, seq_newer
 from slipctl.hw.stats import RunStats
 from slipctl.hw.telemetry import TelemetryWriter
 from slipctl.hw.timing import LinkTiming
 from slipctl.hw.transport import TransportError
 
 NUM_WHEELS = 7
+SEQ_MOD = 0x10000  # u16 sequence numbers
 _BARE_TICK = b"\x00"
 
 
@@ -88,9 +88,11 @@ class RunnerConfig:
     lockstep: bool = False
     # Lockstep has no clock: a state that has not come back within this long was lost.
     lockstep_timeout_s: float = 0.2
-    safe_after_bad_frames: int = 5
-    arm_good_frames: int = 20
-    rearm_good_frames: int = 50
+    # From the protocol: SAFE after this many missing or invalid state frames in a row ...
+    safe_after_bad_frames: int = proto.HOST_SAFE_AFTER
+    # ... and this many good in-sequence ones before ARMING (from SAFE) or RUN (from ARMING).
+    arm_good_frames: int = proto.HOST_GOOD_RUN
+    rearm_good_frames: int = proto.HOST_GOOD_RUN
     reconnect_interval_s: float = 0.1
     # At exit: disable frames are sent until the board confirms it is disarmed, at least
     # ``exit_min_disable_frames`` and at most ``exit_max_disable_frames`` of them.
@@ -198,6 +200,7 @@ class Runner:
             "states_ok": s.states_ok,
             "states_skipped": s.states_skipped,
             "stale_states": s.stale_states,
+            "untrusted_states": s.untrusted_states,
             "latency_us": s.latency_summary_us(),
             "deadline_us": round(self.timing.deadline_s * 1e6, 1),
             "deadline_misses": s.deadline_misses,
@@ -276,7 +279,8 @@ class Runner:
         self._decoder.reset()
         self._crc_seen = 0
         self._framing_seen = 0
-        self._last_state_seq: int | None = None
+        self._state_seq = proto.SeqTracker()
+        self._in_sequence = False
         self._prev_just_reset = False
         self._t_good = time.perf_counter()
         self._errors_since_good = 0
@@ -323,11 +327,14 @@ class Runner:
                     self.stats.framing_errors += 1  # a command on the state line: not ours
                     errors += 1
                     continue
-                if self._acceptable(frame):
+                if not _trustworthy(frame):
+                    self.stats.untrusted_states += 1  # saturated or non-finite values
+                    errors += 1
+                    continue
+                if self._accept_seq(frame):
                     if newest is not None:
                         self.stats.states_skipped += 1
                     newest = frame
-                    self._accept_seq(frame)
                 else:
                     self.stats.stale_states += 1
             if newest is not None:
@@ -345,27 +352,22 @@ class Runner:
         self.stats.framing_errors += framing
         return crc + framing
 
-    def _acceptable(self, frame: Any) -> bool:
-        """Newer than anything used, or the first frame of a board that just rebooted."""
-        if not _finite_state(frame):
-            self.stats.framing_errors += 1
+    def _accept_seq(self, frame: Any) -> bool:
+        """Newer than every state used so far, or the first of a board that just rebooted."""
+        just_reset = bool(frame.status & proto.STATUS_JUST_RESET)
+        if just_reset and not self._prev_just_reset and self._state_seq.last is not None:
+            # JUST_RESET newly set: the board rebooted and its sequence restarted.
+            self.stats.board_resets_seen += 1
+            self._state_seq.reset()
+        kind, n = self._state_seq.observe(frame.seq)
+        if kind == "stale":
             return False
-        just_reset = bool(frame.status & proto.STATUS_JUST_RESET)
-        if self._last_state_seq is None:
-            return True
-        if just_reset and not self._prev_just_reset:
-            return True  # the board rebooted: its sequence restarted
-        return seq_newer(frame.seq, self._last_state_seq)
-
-    def _accept_seq(self, frame: Any) -> None:
-        just_reset = bool(frame.status & proto.STATUS_JUST_RESET)
-        if self._last_state_seq is not None:
-            if just_reset and not self._prev_just_reset:
-                self.stats.board_resets_seen += 1
-            else:
-                self.stats.seq_gaps += seq_gap(frame.seq, self._last_state_seq)
-        self._last_state_seq = frame.seq
+        if kind == "gap":
+            self.stats.seq_gaps += n
+        # Good frames count towards re-arming only while they come in sequence.
+        self._in_sequence = kind == "next"
         self._prev_just_reset = just_reset
+        return True
 
     # ------------------------------------------------------------------ state handling
     def _on_good_state(self, frame: Any, t_arrival: float) -> None:
@@ -374,11 +376,12 @@ class Runner:
         self._t_good = t_arrival
         self._errors_since_good = 0
         self._timeouts_since_good = 0
-        self._good_run += 1
+        self._good_run = self._good_run + 1 if self._in_sequence else 1
         self._last_status = frame.status
         self._check_digest(frame)
         armed = bool(frame.status & proto.STATUS_ARMED)
-        comm_lost = bool(frame.status & proto.STATUS_COMM_LOST)
+        # Both latches are cleared by CMD_CLEAR_FAULT; until then the board will not arm.
+        latched = bool(frame.status & (proto.STATUS_COMM_LOST | proto.STATUS_JUST_RESET))
         tau = np.zeros(NUM_WHEELS)
         flags = 0
         if self.mode == Mode.RUN and not armed:
@@ -402,7 +405,7 @@ class Runner:
                 flags = proto.CMD_ENABLE
                 st.control_steps += 1
         elif self.mode == Mode.ARMING:
-            flags = proto.CMD_CLEAR_FAULT if comm_lost else proto.CMD_ENABLE
+            flags = proto.CMD_CLEAR_FAULT if latched else proto.CMD_ENABLE
         elif self.mode == Mode.SAFE and self._good_run >= self.config.rearm_good_frames:
             self.mode = Mode.ARMING
             self._good_run = 0
@@ -418,7 +421,7 @@ class Runner:
         if (
             self.mode == Mode.ARMING
             and armed
-            and not comm_lost
+            and not latched
             and self._good_run >= self.config.arm_good_frames
         ):
             self.controller.reset()
@@ -571,7 +574,10 @@ class Runner:
                         if (
                             isinstance(frame, proto.StateFrame)
                             and not frame.status & proto.STATUS_ARMED
-                            and not seq_newer(first_disable_seq, frame.cmd_seq_echo)
+                            and (
+                                frame.cmd_seq_echo == first_disable_seq
+                                or proto.seq_is_newer(first_disable_seq, frame.cmd_seq_echo)
+                            )
                         ):
                             confirmed = True
                 if confirmed and n + 1 >= cfg.exit_min_disable_frames:
@@ -580,7 +586,10 @@ class Runner:
             return  # nothing more can be sent; the board's watchdog disarms it
 
 
-def _finite_state(frame: Any) -> bool:
+def _trustworthy(frame: Any) -> bool:
+    """The board saturated nothing and every value is a number."""
+    if frame.faults & proto.FAULT_MEAS_RANGE:
+        return False
     values = [*frame.omega_rad_s, *frame.tau_nm, frame.theta_a_rad, frame.theta_b_rad]
     values += [frame.tilt_pitch_rad, frame.tilt_roll_rad]
     return len(frame.omega_rad_s) == NUM_WHEELS and all(math.isfinite(v) for v in values)

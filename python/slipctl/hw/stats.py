@@ -15,6 +15,7 @@ class RunStats:
     states_ok: int = 0
     states_skipped: int = 0  # good but superseded by a newer one read in the same batch
     stale_states: int = 0  # duplicates and reordered old frames, never used
+    untrusted_states: int = 0  # good CRC but FAULT_MEAS_RANGE or non-finite: never used
     crc_errors: int = 0
     framing_errors: int = 0
     timeouts: int = 0

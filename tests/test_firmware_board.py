@@ -1,0 +1,193 @@
+"""The simulated boards' firmware logic, tick by tick: arming, watchdog, clamping, reset."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from firmware_sim import Board, BoardParams, WheelPlant
+from slipctl import proto
+
+TAU = [1.0, 0.0, -1.0, 1.0, 1.0, 0.0, -1.0]
+
+
+class Host:
+    """Sends well-formed commands to a Board directly (no link)."""
+
+    def __init__(self, board: Board) -> None:
+        self.board = board
+        self.seq = 0
+
+    def send(self, flags: int, tau=TAU) -> proto.CommandFrame:
+        self.seq = (self.seq + 1) % 0x10000
+        frame = proto.CommandFrame(seq=self.seq, flags=flags, tau_nm=list(tau))
+        self.board.receive_bytes(proto.encode_command(frame))
+        return frame
+
+    def step(self, flags: int, tau=TAU) -> proto.StateFrame:
+        self.send(flags, tau)
+        return self.board.tick()
+
+    def arm(self) -> proto.StateFrame:
+        self.step(proto.CMD_CLEAR_FAULT, [0.0] * 7)
+        for _ in range(proto.ARM_RUN):
+            state = self.step(proto.CMD_ENABLE)
+        assert state.status & proto.STATUS_ARMED
+        return state
+
+
+def new_board() -> tuple[Board, Host]:
+    board = Board(WheelPlant())
+    return board, Host(board)
+
+
+def test_boots_disarmed_and_needs_clear_fault_then_a_run_of_enables():
+    board, host = new_board()
+    first = board.tick()
+    assert first.status & proto.STATUS_JUST_RESET
+    assert not first.status & proto.STATUS_ARMED
+    # ENABLE before CLEAR_FAULT never arms, however many.
+    for _ in range(3 * proto.ARM_RUN):
+        state = host.step(proto.CMD_ENABLE)
+    assert not state.status & proto.STATUS_ARMED
+    assert np.all(board.sensors.tau_nm == 0.0)
+    host.step(proto.CMD_CLEAR_FAULT, [0.0] * 7)
+    for i in range(proto.ARM_RUN):
+        state = host.step(proto.CMD_ENABLE)
+        assert bool(state.status & proto.STATUS_ARMED) == (i == proto.ARM_RUN - 1)
+    assert not state.status & proto.STATUS_JUST_RESET
+    assert board.sensors.tau_nm[0] == pytest.approx(1.0)
+
+
+def test_a_gap_in_the_enable_run_restarts_it():
+    board, host = new_board()
+    host.step(proto.CMD_CLEAR_FAULT, [0.0] * 7)
+    for _ in range(proto.ARM_RUN - 1):
+        host.step(proto.CMD_ENABLE)
+    host.seq += 1  # one command lost on the line
+    for _ in range(proto.ARM_RUN - 1):
+        state = host.step(proto.CMD_ENABLE)
+    assert not state.status & proto.STATUS_ARMED
+    state = host.step(proto.CMD_ENABLE)
+    assert state.status & proto.STATUS_ARMED
+
+
+def test_watchdog_holds_5_ms_ramps_to_zero_by_20_ms_and_latches():
+    board, host = new_board()
+    host.arm()
+    applied = board.sensors.tau_nm.copy()
+    torque_by_age = []
+    statuses = []
+    for _ in range(25):
+        state = board.tick()
+        statuses.append(state.status)
+        torque_by_age.append(board.sensors.tau_nm[0])
+    # ages 1..5 hold the last torque exactly
+    assert torque_by_age[:5] == [applied[0]] * 5
+    assert all(s & proto.STATUS_WATCHDOG_HOLD for s in statuses[:5])
+    # ages 6..19 ramp strictly down, flagged
+    ramp = torque_by_age[5:19]
+    assert all(a > b for a, b in zip(ramp, ramp[1:], strict=False))
+    assert 0 < ramp[-1] < applied[0]
+    assert all(s & proto.STATUS_WATCHDOG_RAMP for s in statuses[5:19])
+    # age 20: zero, COMM_LOST latched, disarmed; and it stays so
+    assert torque_by_age[19:] == [0.0] * 6
+    assert all(s & proto.STATUS_COMM_LOST for s in statuses[19:])
+    assert not any(s & proto.STATUS_ARMED for s in statuses[19:])
+    assert board.stats.max_ms_to_comm_lost == 20.0
+
+
+def test_comm_lost_needs_clear_fault_and_a_fresh_run():
+    board, host = new_board()
+    host.arm()
+    for _ in range(proto.WATCHDOG_ZERO_MS):
+        board.tick()
+    assert board.comm_lost
+    for _ in range(3 * proto.ARM_RUN):
+        state = host.step(proto.CMD_ENABLE)
+    assert state.status & proto.STATUS_COMM_LOST and not state.status & proto.STATUS_ARMED
+    assert np.all(board.sensors.tau_nm == 0.0)
+    state = host.arm()
+    assert not state.status & proto.STATUS_COMM_LOST
+
+
+def test_a_late_command_inside_the_hold_window_keeps_the_board_armed():
+    board, host = new_board()
+    host.arm()
+    for _ in range(proto.WATCHDOG_HOLD_MS):
+        board.tick()
+    state = host.step(proto.CMD_ENABLE)
+    assert state.status & proto.STATUS_ARMED
+    assert not state.status & (proto.STATUS_WATCHDOG_HOLD | proto.STATUS_WATCHDOG_RAMP)
+
+
+def test_torque_is_clamped_and_flagged():
+    board, host = new_board()
+    host.arm()
+    limit = BoardParams().torque_limit_nm
+    state = host.step(proto.CMD_ENABLE, [10.0, 0, -10.0, 1.0, 1.0, 0, -1.0])
+    assert state.status & proto.STATUS_TORQUE_CLAMPED
+    assert board.held_tau_nm[0] == limit and board.held_tau_nm[2] == -limit
+    assert np.max(np.abs(board.sensors.tau_nm)) <= limit
+    state = host.step(proto.CMD_ENABLE)
+    assert not state.status & proto.STATUS_TORQUE_CLAMPED
+
+
+def test_newest_command_wins_and_stale_ones_are_never_applied():
+    board, host = new_board()
+    host.arm()
+    a = host.send(proto.CMD_ENABLE, [0.5] * 7)
+    b = host.send(proto.CMD_ENABLE, [0.7] * 7)
+    state = board.tick()
+    assert state.cmd_seq_echo == b.seq != a.seq
+    assert state.cmd_digest_echo == proto.command_digest(b)
+    n_applied = len(board.applied)
+    board.receive_bytes(proto.encode_command(a))  # a reordered old one
+    board.receive_bytes(proto.encode_command(b))  # a duplicate
+    board.tick()
+    assert len(board.applied) == n_applied
+    assert board.stats.stale_commands == 2
+
+
+def test_corrupted_command_is_rejected_and_counted():
+    board, host = new_board()
+    host.arm()
+    host.seq += 1
+    wire = bytearray(
+        proto.encode_command(proto.CommandFrame(seq=host.seq, flags=1, tau_nm=[3.0] * 7))
+    )
+    wire[5] ^= 0x10
+    board.receive_bytes(bytes(wire))
+    state = board.tick()
+    assert state.cmd_seq_echo == host.seq - 1
+    assert state.rx_crc_errors + board.stats.framing_errors >= 1
+    assert state.status & proto.STATUS_WATCHDOG_HOLD
+
+
+def test_reset_restarts_sequence_and_disarms_but_wheels_keep_turning():
+    board, host = new_board()
+    host.arm()
+    for _ in range(50):
+        host.step(proto.CMD_ENABLE)
+    omega_before = board.sensors.omega_rad_s.copy()
+    board.reset()
+    state = board.tick()
+    assert state.seq == 0
+    assert state.status & proto.STATUS_JUST_RESET and not state.status & proto.STATUS_ARMED
+    assert np.linalg.norm(board.sensors.omega_rad_s) > 0.5 * np.linalg.norm(omega_before)
+
+
+def test_measurements_out_of_wire_range_are_saturated_and_flagged():
+    board, host = new_board()
+    board.plant.omega_rad_s[0] = 1e6  # an encoder gone mad
+    state = board.tick()
+    assert state.faults & proto.FAULT_MEAS_RANGE
+    wire = proto.encode_state(state)
+    (decoded,) = proto.Decoder().feed(wire)
+    assert decoded.omega_rad_s[0] == pytest.approx(proto.OMEGA_MAX_RAD_S, abs=0.01)
+
+
+def test_board_time_advances_one_ms_per_tick():
+    board, _ = new_board()
+    times = [board.tick().board_time_us for _ in range(5)]
+    assert np.all(np.diff(times) == 1000)
