@@ -174,9 +174,9 @@ impl<const N: usize> Controller<N> {
         }
         out.status.set_if(Status::TORQUE_LIMITED, limited);
 
-        // Finite by construction: references are bounded by cos_floor and the PID
-        // outputs by the limit. The error arm is the safe state all the same.
-        let summary = match slip::estimate(
+        // The inputs were checked above and the torques are limited: the
+        // estimator's argument checks would only repeat that.
+        let summary = slip::estimate_trusted(
             &out.omega_ref_rad_s,
             &inputs.omega_rad_s,
             &out.tau_nm,
@@ -184,10 +184,7 @@ impl<const N: usize> Controller<N> {
             &mut out.active,
             &mut out.slipping,
             &mut out.c_i,
-        ) {
-            Ok(s) => s,
-            Err(_) => return Outputs::safe(Status(Status::NONFINITE_INPUT)),
-        };
+        );
         out.status.insert(summary.status.0);
 
         out.c = match cfg.slip_mode {

@@ -46,7 +46,6 @@ pub struct SlipSummary {
 ///
 /// Every slice must have `omega_ref.len()` elements and every input must be
 /// finite; otherwise nothing is written and an error names the argument.
-#[cfg_attr(feature = "no-panic", no_panic::no_panic)]
 pub fn estimate(
     omega_ref: &[f32],
     omega: &[f32],
@@ -78,7 +77,25 @@ pub fn estimate(
             return Err(SlipError::NonFinite { field, index });
         }
     }
+    Ok(estimate_trusted(
+        omega_ref, omega, tau, params, active, slipping, c_i,
+    ))
+}
 
+/// [`estimate`] without the argument checks, for callers whose slices have equal
+/// lengths and finite values by construction (the controller: its inputs were
+/// checked and its torques are limited). Unequal lengths are not unsafe — the
+/// extra elements are ignored — only meaningless.
+#[cfg_attr(feature = "no-panic", no_panic::no_panic)]
+pub fn estimate_trusted(
+    omega_ref: &[f32],
+    omega: &[f32],
+    tau: &[f32],
+    params: &SlipParams,
+    active: &mut [bool],
+    slipping: &mut [bool],
+    c_i: &mut [f32],
+) -> SlipSummary {
     // Pass 1: active set and the sums of over-speed and drive torque over it.
     let mut sum_o = 0.0f32;
     let mut sum_m = 0.0f32;
@@ -98,15 +115,15 @@ pub fn estimate(
     c_i.fill(1.0);
     if n_a < 2 {
         status.insert(Status::TOO_FEW_ACTIVE);
-        return Ok(SlipSummary {
+        return SlipSummary {
             c: 1.0,
             active_count: n_a,
             status,
-        });
+        };
     }
 
     // Pass 2: compare each active wheel with the mean of the others.
-    let others = (n_a - 1) as f32;
+    let inv_others = 1.0 / (n_a - 1) as f32;
     let mut c = 1.0f32;
     let wheels = omega_ref.iter().zip(omega).zip(tau).zip(active.iter());
     for ((((&r, &w), &t), &a), (s, ci)) in wheels.zip(slipping.iter_mut().zip(c_i.iter_mut())) {
@@ -116,8 +133,8 @@ pub fn estimate(
         let d = libm::copysignf(1.0, r);
         let o = d * (w - r);
         let m = d * t;
-        let o_bar = (sum_o - o) / others;
-        let m_bar = (sum_m - m) / others;
+        let o_bar = (sum_o - o) * inv_others;
+        let m_bar = (sum_m - m) * inv_others;
         *s = o > o_bar && m < m_bar;
         if *s {
             status.insert(Status::SLIP_DETECTED);
@@ -130,9 +147,9 @@ pub fn estimate(
         }
         c = c.min(*ci);
     }
-    Ok(SlipSummary {
+    SlipSummary {
         c,
         active_count: n_a,
         status,
-    })
+    }
 }

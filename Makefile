@@ -1,0 +1,84 @@
+# slipctl: one entry point for people and CI (.ci/run calls `make test`).
+#
+#   make demo    build everything and run the Table II comparison on the simulated vehicle
+#   make test    build everything and run every default test (Rust and Python)
+#   make lint    cargo fmt --check, clippy -D warnings, ruff
+#   make bench   criterion benchmarks and the Python-side comparisons
+#
+# Everything Python lives in $(VENV), created on first use; nothing is installed
+# system-wide. CI runs this as root on a fresh clone.
+
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DEFAULT_GOAL := test
+
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+MATURIN := $(VENV)/bin/maturin
+export VIRTUAL_ENV := $(abspath $(VENV))
+# Rust sources that the extension module is built from.
+RUST_SRC := $(shell find crates -name '*.rs' -o -name Cargo.toml) Cargo.toml
+STAMP := $(VENV)/.slipctl-built
+
+.PHONY: all build demo test test-rust test-python test-slow nostd nopanic lint fmt bench clean
+
+all: build
+
+$(MATURIN):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q "maturin>=1.7,<2"
+
+# maturin installs the package's dependencies and the `test` extra (pyproject.toml);
+# the simulated firmware is a separate, editable package.
+$(STAMP): $(MATURIN) $(RUST_SRC) pyproject.toml firmware_sim/pyproject.toml
+	$(MATURIN) develop --release --extras test --quiet
+	$(PY) -m pip install -q -e ./firmware_sim
+	touch $@
+
+build: $(STAMP)
+
+demo: build
+	$(VENV)/bin/slipctl compare --out out/demo
+
+test: build test-rust nostd nopanic test-python
+
+test-rust:
+	cargo test --workspace --exclude slipctl-py
+
+test-python: build
+	$(PY) -m pytest -q
+
+test-slow: build
+	$(PY) -m pytest -q -m "slow or realtime"
+
+# Freestanding #![no_std] #![no_main] binary with panic=abort and no allocator:
+# it links only if the core and the protocol use neither std nor alloc.
+nostd:
+	cargo build --release --manifest-path crates/nostd-check/Cargo.toml
+	./crates/nostd-check/target/release/nostd-check
+
+# Link-time proof that Controller::step has no panic path.
+nopanic:
+	cargo build --profile nopanic -p slipctl-core --features no-panic --example no_panic_step
+	./target/nopanic/examples/no_panic_step
+
+lint: build
+	cargo fmt --all --check
+	cargo fmt --check --manifest-path crates/nostd-check/Cargo.toml
+	cargo clippy --workspace --all-targets -- -D warnings
+	$(VENV)/bin/ruff check python tests firmware_sim benches
+	$(VENV)/bin/ruff format --check python tests firmware_sim benches
+
+fmt: build
+	cargo fmt --all
+	$(VENV)/bin/ruff format python tests firmware_sim benches
+
+bench: build
+	cargo bench -p slipctl-benches
+	$(PY) benches/python_step.py
+
+clean:
+	cargo clean
+	rm -rf $(VENV) out crates/nostd-check/target

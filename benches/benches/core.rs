@@ -1,0 +1,78 @@
+//! `Controller::step` for the seven-wheel vehicle, and the slip estimator alone.
+//!
+//! Inputs change every iteration (a slowly varying slip on wheel 4 and a folding
+//! body) so that every branch of the step runs and nothing is constant-folded.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use slipctl_core::slip::{estimate, SlipParams};
+use slipctl_core::{BodyConfiguration, BodyTwist, ControllerConfig, Inputs};
+
+const DIR: [f32; 7] = [1.0, 0.0, -1.0, 1.0, 1.0, 0.0, -1.0];
+
+fn inputs(k: u32) -> Inputs<7> {
+    let phase = (k % 1000) as f32 * 1e-3;
+    let mut omega = DIR.map(|d| d * 3.6);
+    omega[3] = 3.6 + phase;
+    Inputs {
+        omega_rad_s: omega,
+        twist: BodyTwist {
+            vx_m_s: 0.25,
+            ..BodyTwist::default()
+        },
+        body: BodyConfiguration {
+            theta_a_rad: 0.2 * phase,
+            theta_b_rad: 0.3 * phase,
+            alpha_rad: 0.5 * phase,
+        },
+    }
+}
+
+fn bench_step(c: &mut Criterion) {
+    let precomputed: Vec<Inputs<7>> = (0..1000).map(inputs).collect();
+    let mut group = c.benchmark_group("controller");
+    for (name, sees_c) in [("step_7_wheels", false), ("step_7_wheels_integrator_sees_c", true)] {
+        let mut cfg = ControllerConfig::paper();
+        cfg.integrator_sees_c = sees_c;
+        let mut ctl = cfg.try_build().unwrap();
+        let mut k = 0usize;
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                k = (k + 1) % precomputed.len();
+                black_box(ctl.step(black_box(&precomputed[k])))
+            })
+        });
+    }
+    group.finish();
+}
+
+fn bench_estimator(c: &mut Criterion) {
+    let params = SlipParams {
+        active_min_rad_s: 1e-3,
+        c_floor: 0.0,
+    };
+    let omega_ref = DIR.map(|d| d * 3.79);
+    let mut omega = DIR.map(|d| d * 3.6);
+    omega[3] = 4.2;
+    let tau = [1.0, 0.0, -1.0, 0.5, 1.0, 0.0, -1.0];
+    let mut active = [false; 7];
+    let mut slipping = [false; 7];
+    let mut c_i = [0.0f32; 7];
+    c.bench_function("slip_estimate_7_wheels", |b| {
+        b.iter(|| {
+            black_box(estimate(
+                black_box(&omega_ref),
+                black_box(&omega),
+                black_box(&tau),
+                &params,
+                &mut active,
+                &mut slipping,
+                &mut c_i,
+            ))
+        })
+    });
+}
+
+criterion_group!(benches, bench_step, bench_estimator);
+criterion_main!(benches);
