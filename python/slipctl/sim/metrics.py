@@ -20,6 +20,9 @@ and its rim speed |r·ω| > ``RIM_SPEED_MIN_M_S`` (eq. (8) divides by r·ω).
 * force ratio ∫F_t·r dt / ∫τ dt over the same samples, beside it.
 * traction used: mean F_t/(μ_s·N) over counted samples.
 * energy: ∫Σ max(τ·ω_rel, 0) dt over the whole run, all axles [J].
+* torque: mean over the window of Σ|τ| over the seven wheels, for the PID
+  output before the c scaling and for what was sent, to see how much of the
+  scaling the integrators win back.
 """
 
 from __future__ import annotations
@@ -62,6 +65,8 @@ class RunMetrics:
     force_ratio_avg: float
     max_height_m: float
     mean_c: float
+    mean_pid_torque_nm: float
+    mean_out_torque_nm: float
 
     def to_dict(self) -> dict[str, object]:
         d = asdict(self)
@@ -137,4 +142,10 @@ def run_metrics(rec: Record) -> RunMetrics:
         force_ratio_avg=avg("force_ratio"),
         max_height_m=float(rec.hub_xy_m[:, REAR, 1].max() - rec.vehicle.wheel_radius_m),
         mean_c=float(rec.c[window].mean()) if window.any() else float("nan"),
+        mean_pid_torque_nm=_window_mean(np.abs(rec.tau_pid_nm).sum(axis=1), window),
+        mean_out_torque_nm=_window_mean(np.abs(rec.tau_out_nm).sum(axis=1), window),
     )
+
+
+def _window_mean(x: np.ndarray, window: np.ndarray) -> float:
+    return float(x[window].mean()) if window.any() else float("nan")

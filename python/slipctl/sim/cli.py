@@ -1,0 +1,308 @@
+"""``slipctl sim``, ``slipctl compare`` and ``slipctl sweep``.
+
+* ``sim``: one closed-loop run (or ``--tune``: the flat-ground gain selection);
+  metrics printed, optional JSON, MCAP/CSV telemetry and GIF.
+* ``compare``: what ``make demo`` runs. Table II on both readings of the
+  0.1 m slope for every controller, beside the paper's numbers; Fig. 10 PNGs;
+  an animated GIF of the climb; MCAP telemetry of the proposed run.
+* ``sweep``: highest step / 45° ramp per controller, friction × height map,
+  step limit against friction beside the quasi-static bound.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+from slipctl.sim.experiments import (
+    PAPER_STEP_MM,
+    default_jobs,
+    height_sweep,
+    highest_climbed,
+    quasi_static_step_limit_m,
+    table_ii,
+    world_with_mu,
+)
+from slipctl.sim.params import SensorParams
+from slipctl.sim.terrain import FLAT, Obstacle
+from slipctl.sim.variants import COMPARED, STANDARD_GAINS, VARIANTS
+
+DEFAULT_OUT = Path("out")
+STEP_HEIGHTS_M = tuple(round(0.005 * k, 3) for k in range(1, 17))  # 5 … 80 mm
+RAMP_HEIGHTS_M = tuple(round(0.01 * k, 3) for k in range(1, 11))  # 10 … 100 mm
+MAP_HEIGHTS_M = tuple(round(0.01 * k, 3) for k in range(1, 16))  # 10 … 150 mm
+MAP_MUS = (0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.2)
+MAP_CONTROLLERS = ("standard", "proposed")
+
+
+def _write_json(path: str | None, data: Any) -> None:
+    if path:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(json.dumps(data, indent=2, default=float, allow_nan=False))
+        print(f"wrote {path}")
+
+
+def _clean(obj: Any) -> Any:
+    """JSON-safe copy: NaN and inf become None."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _obstacle(args: argparse.Namespace) -> Obstacle:
+    if args.obstacle == "flat":
+        return FLAT
+    if args.obstacle == "step":
+        return Obstacle.step(args.height)
+    if args.angle is not None:
+        return Obstacle.ramp_angle(args.height, args.angle)
+    return Obstacle.ramp(args.height, args.run_length)
+
+
+# -- sim ----------------------------------------------------------------------------
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    if args.tune:
+        from slipctl.sim.tuning import as_rows, choose, grid
+
+        responses = grid()
+        for r in responses:
+            print(
+                f"kp {r.kp:5.2f} ki {r.ki:5.1f}: overshoot {100 * r.overshoot:5.1f} %,"
+                f" settling {r.settling_s:6.3f} s, worst flat slip {100 * r.flat_slip:4.2f} %"
+                f"{'' if r.admissible else '  (overshoot too large)'}"
+            )
+        best = choose(responses)
+        print(f"chosen: kp = {best.kp}, ki = {best.ki}, kd = {best.kd}")
+        _write_json(args.json, _clean({"grid": as_rows(responses), "chosen": best.__dict__}))
+        return 0
+
+    from slipctl.sim.closed_loop import run
+    from slipctl.sim.metrics import run_metrics
+
+    obstacle = _obstacle(args)
+    sensors = SensorParams(
+        encoder_counts_per_rev=args.encoder_cpr,
+        omega_noise_rad_s=args.omega_noise,
+        angle_noise_rad=args.angle_noise,
+        seed=args.seed,
+    )
+    start = time.perf_counter()
+    rec = run(
+        args.controller,
+        obstacle,
+        world=world_with_mu(args.mu),
+        sensors=sensors,
+        duration_s=args.duration,
+    )
+    wall = time.perf_counter() - start
+    m = run_metrics(rec).to_dict()
+    m["real_time_factor"] = float(rec.time_s[-1] / wall)
+    print(f"{args.controller} on {obstacle.describe()}, μ_s = {args.mu}")
+    outcome = "climbed" if rec.success else ("stalled" if rec.stalled else "did not climb")
+    print(f"  {outcome}; simulated {rec.time_s[-1]:.2f} s in {wall:.2f} s")
+    for name, w in m["wheels"].items():
+        pct = {k: 100 * (w[k] or 0.0) for k in w}
+        print(
+            f"  {name:6}: slip {pct['slip_ratio']:5.1f} %, power ratio {pct['power_ratio']:5.1f} %,"
+            f" force ratio {pct['force_ratio']:5.1f} %, traction used"
+            f" {pct['traction_used']:5.1f} %, slip distance {w['slip_distance_m']:.3f} m"
+        )
+    print(f"  energy {m['energy_j']:.1f} J, mean c {m['mean_c']}")
+    if args.mcap:
+        from slipctl.sim.telemetry import write_mcap
+
+        write_mcap(rec, Path(args.mcap))
+        print(f"wrote {args.mcap}")
+    if args.csv:
+        from slipctl.sim.telemetry import write_csv
+
+        write_csv(rec, Path(args.csv))
+        print(f"wrote {args.csv}")
+    if args.gif:
+        from slipctl.sim.animation import climb_gif
+
+        climb_gif([rec], Path(args.gif))
+        print(f"wrote {args.gif}")
+    _write_json(args.json, _clean(m))
+    return 0
+
+
+# -- compare ------------------------------------------------------------------------
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from slipctl.sim.plots import fig10
+    from slipctl.sim.report import relative_gain_text, table_ii_text
+    from slipctl.sim.telemetry import write_mcap
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    controllers = tuple(args.controllers)
+    metrics, records = table_ii(
+        controllers, args.jobs, keep=("standard", "proposed"), progress=not args.quiet
+    )
+    print(f"PID gains (all controllers): {STANDARD_GAINS}")
+    for name, by_ctl in metrics.items():
+        ob = next(iter(by_ctl.values()))["obstacle"]
+        print()
+        print(table_ii_text(f"Table II, {name}: {ob}", by_ctl))
+        gain = relative_gain_text(by_ctl)
+        if gain:
+            print(gain)
+    for name in metrics:
+        std, prop = records.get((name, "standard")), records.get((name, "proposed"))
+        if std is not None and prop is not None:
+            path = out / f"fig10_{name}.png"
+            fig10(std, prop, path, f"Fig. 10 as simulated: {std.obstacle.describe()}")
+            print(f"wrote {path}")
+    lit = ("literal", "standard"), ("literal", "proposed")
+    if all(k in records for k in lit):
+        mcap_path = out / "proposed_literal.mcap"
+        write_mcap(records[lit[1]], mcap_path, decimate=10)
+        print(f"wrote {mcap_path}")
+        if not args.no_gif:
+            from slipctl.sim.animation import climb_gif
+
+            gif_path = out / "climb_literal.gif"
+            climb_gif([records[k] for k in lit], gif_path)
+            print(f"wrote {gif_path}")
+    print(f"compare took {time.perf_counter() - start:.1f} s")
+    _write_json(args.json, _clean({"gains": STANDARD_GAINS, "table_ii": metrics}))
+    return 0
+
+
+# -- sweep --------------------------------------------------------------------------
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from slipctl.sim.plots import robustness_heatmap, step_limit_plot
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    controllers = tuple(args.controllers)
+    progress = not args.quiet
+    summary: dict[str, Any] = {"gains": STANDARD_GAINS}
+
+    steps = height_sweep("step", STEP_HEIGHTS_M, controllers, (0.4,), args.jobs, progress)
+    ramps = height_sweep("ramp45", RAMP_HEIGHTS_M, controllers, (0.4,), args.jobs, progress)
+    best_step = highest_climbed(steps)
+    best_ramp = highest_climbed(ramps)
+    qs = quasi_static_step_limit_m(0.4)
+    print()
+    print("highest obstacle climbed at μ_s = 0.4 (every lower height climbed too)")
+    print(f"{'controller':14} vertical step [mm]   45° ramp [mm]   paper (prototype) step [mm]")
+    for c in controllers:
+        paper = PAPER_STEP_MM.get(c)
+        print(
+            f"{c:14} {1000 * best_step[(c, 0.4)]:12.0f} {1000 * best_ramp[(c, 0.4)]:16.0f}"
+            f"   {'' if paper is None else f'{paper:.0f}'}"
+        )
+    print(
+        "quasi-static bound per wheel [mm]: "
+        + ", ".join(f"{k} {1000 * v:.0f}" for k, v in qs.items())
+    )
+    summary["highest_step_m"] = {c: best_step[(c, 0.4)] for c in controllers}
+    summary["highest_ramp45_m"] = {c: best_ramp[(c, 0.4)] for c in controllers}
+    summary["quasi_static_step_limit_m_at_0_4"] = qs
+    rows = steps + ramps
+
+    if not args.no_map:
+        map_ctl = tuple(c for c in MAP_CONTROLLERS if c in controllers)
+        mus = tuple(m for m in args.mus if m != 0.4)
+        extra = height_sweep("step", MAP_HEIGHTS_M, map_ctl, mus, args.jobs, progress)
+        base = height_sweep(
+            "step",
+            tuple(h for h in MAP_HEIGHTS_M if h not in STEP_HEIGHTS_M),
+            map_ctl,
+            (0.4,),
+            args.jobs,
+            progress,
+        )
+        grid_rows = [
+            r
+            for r in steps + base + extra
+            if r["controller"] in map_ctl and round(r["height_m"], 3) in MAP_HEIGHTS_M
+        ]
+        heat = out / "robustness_map.png"
+        robustness_heatmap(grid_rows, map_ctl, heat)
+        print(f"wrote {heat}")
+        limits = highest_climbed(grid_rows)
+        all_mus = sorted({r["mu_static"] for r in grid_rows})
+        print()
+        print("highest vertical step climbed against friction (μ_d = 0.75 μ_s) [mm]")
+        print(f"{'μ_s':>5} " + " ".join(f"{c:>10}" for c in map_ctl) + "  quasi-static")
+        qs_pts = []
+        for mu in all_mus:
+            bound = quasi_static_step_limit_m(mu)["vehicle"]
+            qs_pts.append((mu, bound))
+            sim = " ".join(f"{1000 * limits[(c, mu)]:10.0f}" for c in map_ctl)
+            print(
+                f"{mu:5.2f} {sim}  {'> r (face)' if math.isinf(bound) else f'{1000 * bound:.0f}'}"
+            )
+        sim_pts = {c: [(mu, limits[(c, mu)]) for mu in all_mus] for c in map_ctl}
+        plot = out / "step_limit_vs_mu.png"
+        step_limit_plot(sim_pts, qs_pts, plot)
+        print(f"wrote {plot}")
+        summary["step_limit_vs_mu_m"] = {
+            c: {str(mu): h for mu, h in pts} for c, pts in sim_pts.items()
+        }
+        summary["quasi_static_vs_mu_m"] = {str(mu): h for mu, h in qs_pts}
+        rows += extra + base
+    summary["runs"] = rows
+    print(f"sweep took {time.perf_counter() - start:.1f} s on {args.jobs} processes")
+    _write_json(args.json, _clean(summary))
+    return 0
+
+
+# -- registration -------------------------------------------------------------------
+
+
+def register(subparsers: Any) -> None:
+    """Add ``sim``, ``compare`` and ``sweep`` to the top-level parser."""
+    sim = subparsers.add_parser("sim", help="one closed-loop run on the simulated vehicle")
+    sim.add_argument("--controller", choices=sorted(VARIANTS), default="proposed")
+    sim.add_argument("--obstacle", choices=("flat", "ramp", "step"), default="ramp")
+    sim.add_argument("--height", type=float, default=0.1, help="obstacle height [m]")
+    sim.add_argument("--run-length", type=float, default=1.0, help="ramp run [m]")
+    sim.add_argument("--angle", type=float, default=None, help="ramp angle [deg] (overrides run)")
+    sim.add_argument("--mu", type=float, default=0.4, help="static friction (μ_d = 0.75 μ_s)")
+    sim.add_argument("--duration", type=float, default=None, help="fixed duration [s]")
+    sim.add_argument("--encoder-cpr", type=int, default=0, help="encoder counts per motor turn")
+    sim.add_argument("--omega-noise", type=float, default=0.0, help="speed noise [rad/s]")
+    sim.add_argument("--angle-noise", type=float, default=0.0, help="angle noise [rad]")
+    sim.add_argument("--seed", type=int, default=0)
+    sim.add_argument("--tune", action="store_true", help="run the flat-ground gain selection")
+    sim.add_argument("--mcap", help="write telemetry as MCAP")
+    sim.add_argument("--csv", help="write telemetry as CSV")
+    sim.add_argument("--gif", help="write an animated GIF")
+    sim.add_argument("--json", help="write the metrics as JSON")
+    sim.set_defaults(func=cmd_sim)
+
+    for name, func, text in (
+        ("compare", cmd_compare, "Table II: every controller on the 0.1 m slope"),
+        ("sweep", cmd_sweep, "step height, 45° ramp height and friction sweeps"),
+    ):
+        p = subparsers.add_parser(name, help=text)
+        p.add_argument("--out", default=str(DEFAULT_OUT), help="output directory")
+        p.add_argument("--json", help="write a JSON summary")
+        p.add_argument("--jobs", type=int, default=default_jobs(), help="worker processes")
+        p.add_argument("--controllers", nargs="+", choices=sorted(VARIANTS), default=COMPARED)
+        p.add_argument("--quiet", action="store_true", help="no progress bars")
+        if name == "compare":
+            p.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
+        else:
+            p.add_argument("--mus", type=float, nargs="+", default=MAP_MUS)
+            p.add_argument("--no-map", action="store_true", help="skip the friction map")
+        p.set_defaults(func=func)

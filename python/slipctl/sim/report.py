@@ -1,0 +1,56 @@
+"""Plain-text tables of simulated results beside the paper's."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from slipctl.sim.experiments import PAPER_TABLE_II
+from slipctl.sim.metrics import AXLE_NAMES
+
+
+def _pct(v: Any) -> str:
+    return "   —" if v is None else f"{100 * float(v):5.1f}"
+
+
+def table_ii_text(obstacle: str, metrics: dict[str, dict[str, Any]]) -> str:
+    """Slip ratio and force transmit ratio per wheel, simulated rows under the paper's."""
+    head = (
+        f"{'':16}| slip ratio s_i [%]          | transmit (power) t_i [%]    |"
+        f" force ratio | climbed  time[s] energy[J]  mean c"
+    )
+    wheels = "front middle  rear   avg   "
+    cols = f"{'controller':16}| {wheels}| {wheels}|     avg     |"
+    lines = [obstacle, head, cols, "-" * len(head)]
+    for scheme in ("standard", "proposed"):
+        s = PAPER_TABLE_II["slip"][scheme]
+        t = PAPER_TABLE_II["transmit"][scheme]
+        lines.append(
+            f"{'paper ' + scheme:16}| {s[0]:5.1f} {s[1]:5.1f} {s[2]:5.1f} {s[3]:5.1f}  |"
+            f" {t[0]:5.1f} {t[1]:5.1f} {t[2]:5.1f} {t[3]:5.1f}  |             |"
+        )
+    for name, m in metrics.items():
+        w = m["wheels"]
+        slip = " ".join(_pct(w[a]["slip_ratio"]) for a in AXLE_NAMES)
+        power = " ".join(_pct(w[a]["power_ratio"]) for a in AXLE_NAMES)
+        climb = "yes" if m["success"] else ("stalled" if m["stalled"] else "no")
+        time_s = "   —  " if m["climb_time_s"] is None else f"{m['climb_time_s']:6.2f}"
+        lines.append(
+            f"{name:16}| {slip} {_pct(m['slip_ratio_avg'])}  | {power} {_pct(m['power_ratio_avg'])}"
+            f"  |    {_pct(m['force_ratio_avg'])}    | {climb:8} {time_s} {m['energy_j']:8.1f}"
+            f"  {m['mean_c'] if m['mean_c'] is not None else float('nan'):6.3f}"
+        )
+    return "\n".join(lines)
+
+
+def relative_gain_text(metrics: dict[str, dict[str, Any]]) -> str:
+    """The paper's way of stating the gain: −54.5 % slip, +37.2 % transmit."""
+    std, prop = metrics.get("standard"), metrics.get("proposed")
+    if not std or not prop or std["slip_ratio_avg"] in (None, 0):
+        return ""
+    ds = (std["slip_ratio_avg"] - prop["slip_ratio_avg"]) / std["slip_ratio_avg"]
+    pt = prop["power_ratio_avg"]
+    dt = (pt - std["power_ratio_avg"]) / pt if pt else float("nan")
+    return (
+        f"slip ratio: {100 * ds:+.1f} % reduction (paper 54.5 %); "
+        f"transmit ratio, paper's (p−s)/p: {100 * dt:+.1f} % (paper +37.2 %)"
+    )
