@@ -22,15 +22,19 @@ def boards(tmp_path):
     from slipctl import proto
 
     servers: list[FirmwareServer] = []
+    # A real-time board thread must get the interpreter lock within its 1 ms tick.
+    switch_interval_s = sys.getswitchinterval()
+    sys.setswitchinterval(2e-4)
 
-    def make(lockstep=True, faults=None, plant=None, socket=False, params=None):
+    def make(lockstep=True, faults=None, plant=None, socket=False, params=None, record=False):
         link = SocketLink(0) if socket else PtyLink(str(tmp_path / f"board{len(servers)}"))
         board = Board(plant if plant is not None else WheelPlant(), params)
-        server = FirmwareServer(board, link, faults, lockstep=lockstep)
+        server = FirmwareServer(board, link, faults, lockstep=lockstep, record_states=record)
         servers.append(server)
         return server.start()
 
     yield make
+    sys.setswitchinterval(switch_interval_s)
     for server in servers:
         server.stop()
     for server in servers:

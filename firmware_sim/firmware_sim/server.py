@@ -42,8 +42,13 @@ class FirmwareServer:
         link: BoardLink,
         faults: FaultConfig | None = None,
         lockstep: bool = False,
+        record_states: bool = False,
     ) -> None:
         self.board = board
+        # seq -> omega as encoded, before link faults: lets a test prove that the host only
+        # ever used states the board really sent.
+        self.record_states = record_states
+        self.states_sent: dict[int, tuple[float, ...]] = {}
         self.link = link
         self.faults = faults if faults is not None else FaultConfig()
         self.lockstep = lockstep
@@ -195,6 +200,8 @@ class FirmwareServer:
             self._vanish(vanish_ms)
         frame = self.board.tick()
         wire = self.board.encode_state(frame)
+        if self.record_states:
+            self.states_sent[frame.seq] = tuple(proto.decode(wire).omega_rad_s)
         if self._vanished_until_ticks is not None:
             if self.stats.ticks >= self._vanished_until_ticks:
                 self._return()

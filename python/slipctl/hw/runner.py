@@ -132,6 +132,8 @@ class Runner:
         self.timing = transport.timing
         self.stats = RunStats()
         self.mode = Mode.CONNECTING
+        # (cycle, from, to) for every mode change: what the tests and the docs read.
+        self.transitions: list[tuple[int, str, str]] = []
         self.stop_reason = ""
         self.sent_log = SentLog()
         self._log = log if log is not None else (lambda msg: print(msg, file=sys.stderr))
@@ -145,6 +147,7 @@ class Runner:
         self._next_print_s = self._t0 + (self.config.print_every_s or math.inf)
         self._next_connect_s = 0.0
         self._next_gc_s = 0.0
+        self._last_good_board_ms: float | None = None
         self._last_echo_checked: int | None = None
 
     # ------------------------------------------------------------------------ public API
@@ -211,6 +214,7 @@ class Runner:
             "safe_entries": s.safe_entries,
             "max_ms_to_safe": round(s.max_ms_to_safe, 3),
             "max_frames_to_safe": s.max_frames_to_safe,
+            "safe_events": s.safe_events[:20],
             "board_resets_seen": s.board_resets_seen,
             "reconnects": s.reconnects,
             "transport_errors": s.transport_errors,
@@ -218,6 +222,7 @@ class Runner:
             "commands_sent": s.commands_sent,
             "digest_mismatches": len(s.digest_mismatch_seqs),
             "mode_at_exit": self.mode.value,
+            "mode_changes": len(self.transitions),
             "stop_reason": self.stop_reason,
             "lockstep": self.config.lockstep,
             "baud": self.timing.baud,
@@ -264,14 +269,14 @@ class Runner:
             if self.stats.transport_errors == 0 or self.mode != Mode.CONNECTING:
                 self._log(f"slipctl: {exc}; retrying every {self.config.reconnect_interval_s} s")
             self.stats.transport_errors += 1
-            self.mode = Mode.CONNECTING
+            self._set_mode(Mode.CONNECTING)
             return
         if self._ever_connected:
             self.stats.reconnects += 1
             self._log(f"slipctl: reconnected to {self.transport.url}")
         self._ever_connected = True
         self._reset_link_state()
-        self.mode = Mode.ARMING
+        self._set_mode(Mode.ARMING)
         if self.config.lockstep:
             self._write(_BARE_TICK)  # the simulated board waits for the host's first frame
 
@@ -292,9 +297,9 @@ class Runner:
         self.stats.transport_errors += 1
         self._log(f"slipctl: link lost: {exc}")
         if self.mode in (Mode.RUN, Mode.ARMING):
-            self._enter_safe(comm_fault=False)
+            self._enter_safe(comm_fault=False, reason="link lost")
         self.transport.close()
-        self.mode = Mode.CONNECTING
+        self._set_mode(Mode.CONNECTING)
         self._next_connect_s = time.perf_counter() + self.config.reconnect_interval_s
 
     # -------------------------------------------------------------------- state input
@@ -378,6 +383,7 @@ class Runner:
         self._timeouts_since_good = 0
         self._good_run = self._good_run + 1 if self._in_sequence else 1
         self._last_status = frame.status
+        self._last_good_board_ms = frame.board_time_us / 1e3
         self._check_digest(frame)
         armed = bool(frame.status & proto.STATUS_ARMED)
         # Both latches are cleared by CMD_CLEAR_FAULT; until then the board will not arm.
@@ -386,7 +392,7 @@ class Runner:
         flags = 0
         if self.mode == Mode.RUN and not armed:
             self._log("slipctl: board no longer armed; SAFE")
-            self._enter_safe(comm_fault=False, send=False)
+            self._enter_safe(comm_fault=False, send=False, reason="board disarmed")
         if self.mode == Mode.RUN:
             res = self.controller.step(
                 np.asarray(frame.omega_rad_s, dtype=float),
@@ -400,18 +406,19 @@ class Runner:
             tau = np.asarray(res.tau_out_nm, dtype=float)
             if tau.shape != (NUM_WHEELS,) or not np.all(np.isfinite(tau)):
                 self._log(f"slipctl: controller output not 7 finite torques: {tau!r}; SAFE")
-                self._enter_safe(comm_fault=False, send=False)
+                self._enter_safe(comm_fault=False, send=False, reason="controller output")
             else:
                 flags = proto.CMD_ENABLE
                 st.control_steps += 1
         elif self.mode == Mode.ARMING:
             flags = proto.CMD_CLEAR_FAULT if latched else proto.CMD_ENABLE
         elif self.mode == Mode.SAFE and self._good_run >= self.config.rearm_good_frames:
-            self.mode = Mode.ARMING
+            self._set_mode(Mode.ARMING)
             self._good_run = 0
             self._log("slipctl: link good again; ARMING")
         if self.mode != Mode.RUN:
             tau = np.zeros(NUM_WHEELS)
+        cmd_mode = self.mode  # what the command was computed in, for the log
         seq = self._send_command(flags, tau)
         t_sent = time.perf_counter()
         latency = t_sent - t_arrival
@@ -425,14 +432,14 @@ class Runner:
             and self._good_run >= self.config.arm_good_frames
         ):
             self.controller.reset()
-            self.mode = Mode.RUN
+            self._set_mode(Mode.RUN)
             self._log("slipctl: board armed; RUN")
         if self.telemetry is not None:
             self.telemetry.log(
                 (
                     round(t_arrival - self._t0, 6),
                     st.cycles,
-                    self.mode.value,
+                    cmd_mode.value,
                     frame.seq,
                     seq,
                     frame.status,
@@ -464,9 +471,17 @@ class Runner:
         elif self.config.lockstep:
             self._write(_BARE_TICK)
 
-    def _enter_safe(self, comm_fault: bool, bad_frames: int = 0, send: bool = True) -> None:
+    def _set_mode(self, mode: Mode) -> None:
+        if mode != self.mode:
+            self.transitions.append((self.stats.cycles, self.mode.value, mode.value))
+            self.mode = mode
+
+    def _enter_safe(
+        self, comm_fault: bool, bad_frames: int = 0, send: bool = True, reason: str = ""
+    ) -> None:
         st = self.stats
         st.safe_entries += 1
+        ms = 0.0
         if comm_fault:
             if self.config.lockstep:
                 ms = bad_frames * self.timing.period_s * 1e3
@@ -474,7 +489,17 @@ class Runner:
                 ms = (time.perf_counter() - self._t_good) * 1e3
             st.max_ms_to_safe = max(st.max_ms_to_safe, ms)
             st.max_frames_to_safe = max(st.max_frames_to_safe, bad_frames)
-        self.mode = Mode.SAFE
+        st.safe_events.append(
+            {
+                "cycle": st.cycles,
+                "t_s": round(time.perf_counter() - self._t0, 4),
+                "reason": reason or ("link" if comm_fault else "board"),
+                "ms_after_last_good": round(ms, 3),
+                "bad_frames": bad_frames,
+                "last_good_board_ms": self._last_good_board_ms,
+            }
+        )
+        self._set_mode(Mode.SAFE)
         self._good_run = 0
         self.controller.reset()
         if send and self.transport.is_open:
@@ -497,7 +522,7 @@ class Runner:
             frame = proto.CommandFrame(seq=seq, flags=0, tau_nm=[0.0] * NUM_WHEELS)
             wire = proto.encode_command(frame)
             if self.mode == Mode.RUN:
-                self.mode = Mode.SAFE
+                self._set_mode(Mode.SAFE)
                 self.stats.safe_entries += 1
                 self.controller.reset()
         self._sent_digest[seq] = proto.command_digest(frame)
@@ -544,7 +569,7 @@ class Runner:
         try:
             self._send_exit_disables()
         finally:
-            self.mode = Mode.STOPPED
+            self._set_mode(Mode.STOPPED)
             self.transport.close()
             try:
                 if self.telemetry is not None:

@@ -28,6 +28,9 @@ class RunStats:
     transport_errors: int = 0
     encode_errors: int = 0
     digest_mismatch_seqs: set[int] = field(default_factory=set)
+    # One entry per SAFE entry: why, how long after the last good state, and that state's
+    # board time (so a test can tell which fault caused which entry).
+    safe_events: list[dict] = field(default_factory=list)
     commands_sent: int = 0
     deadline_misses: int = 0
     latency_s: array = field(default_factory=lambda: array("d"))

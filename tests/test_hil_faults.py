@@ -1,0 +1,195 @@
+"""Every fault kind against the real runner and the simulated boards, numbers asserted."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import slipctl
+from firmware_sim import FaultConfig
+from slipctl import proto
+from slipctl.hw.corruption import find_corrupt_applied
+from slipctl.hw.runner import Runner, RunnerConfig
+from slipctl.hw.telemetry import TelemetryWriter
+from slipctl.hw.timing import LinkTiming
+from slipctl.hw.transport import SerialTransport
+
+TIMING = LinkTiming.for_protocol(1e-3, 2_000_000)
+LOG = lambda msg: None  # noqa: E731
+
+
+def drive(server, *, cycles=None, seconds=None, log=None, lockstep=True, **config):
+    runner = Runner(
+        SerialTransport(server.url, TIMING),
+        slipctl.Controller(slipctl.ControllerConfig()),
+        RunnerConfig(
+            lockstep=lockstep,
+            lockstep_timeout_s=0.03,
+            vx_m_s=0.25,
+            print_every_s=None,
+            keep_sent_log=True,
+            reconnect_interval_s=0.02,
+            **config,
+        ),
+        telemetry=TelemetryWriter(str(log)) if log else None,
+        log=LOG,
+    )
+    summary = runner.run(max_cycles=cycles, duration_s=seconds)
+    return runner, summary
+
+
+def assert_nothing_corrupt_applied(runner, server):
+    assert find_corrupt_applied(runner.sent_log, server.board.applied) == []
+    assert runner.stats.digest_mismatch_seqs == set()
+
+
+def modes(runner):
+    return [t[2] for t in runner.transitions]
+
+
+def recovered(runner, after):
+    """Back in RUN after the first change to mode ``after``."""
+    m = modes(runner)
+    return after in m and "RUN" in m[m.index(after) :]
+
+
+@pytest.mark.parametrize("kind", ["drop", "flip", "garbage", "dup", "reorder"])
+def test_link_noise_never_gets_a_corrupted_command_applied(boards, kind, tmp_path):
+    server = boards(faults=FaultConfig(**{kind: 0.05}, seed=11), record=True)
+    log = tmp_path / "t.csv"
+    runner, summary = drive(server, cycles=1500, log=log)
+    assert_nothing_corrupt_applied(runner, server)
+    injected = server.to_host.counts[kind] + server.to_board.counts[kind]
+    assert injected > 100  # 5 % of ~3000 frames: the faults really happened
+    board = server.board.stats
+    if kind in ("drop", "flip", "garbage"):
+        # damaged frames reached both decoders and were thrown away there
+        assert board.crc_errors + board.framing_errors > 0
+        assert summary["crc_errors"] + summary["framing_errors"] > 0
+    if kind == "dup":
+        assert board.stale_commands > 0 and summary["stale_states"] > 0
+    if kind == "reorder":
+        assert board.stale_commands > 0 and summary["stale_states"] > 0
+    # the loop still controls: most cycles stepped the controller
+    assert summary["control_steps"] > 0.8 * summary["cycles"]
+    # every state the host used is one the board sent, bit for bit
+    with open(log, newline="") as fh:
+        for row in csv.DictReader(fh):
+            omega = tuple(float(row[f"omega{i}_rad_s"]) for i in range(1, 8))
+            assert server.states_sent[int(row["state_seq"])] == omega
+
+
+def test_blackout_to_host_safe_after_exactly_5_frames_then_clear_fault_and_rearm(boards):
+    server = boards(faults=FaultConfig(blackout_windows=((300, 40),), direction="to_host"))
+    runner, summary = drive(server, cycles=600)
+    assert summary["safe_entries"] == 1
+    assert summary["max_frames_to_safe"] == 5
+    assert summary["max_ms_to_safe"] == 5.0  # lockstep: board time, 5 periods
+    # SAFE sent a disable at once, then nothing valid: the board latched COMM_LOST 20 ms later
+    assert server.board.stats.comm_lost_latches == 1
+    assert server.board.stats.max_ms_to_comm_lost == 20.0
+    assert modes(runner) == ["ARMING", "RUN", "SAFE", "ARMING", "RUN", "STOPPED"]
+    cleared = [seq for seq, wire in runner.sent_log if proto.decode(wire).flags & 2]
+    assert len(cleared) >= 2  # the boot latch, then the COMM_LOST latch
+    assert_nothing_corrupt_applied(runner, server)
+
+
+def test_blackout_to_board_watchdog_holds_5_ramps_latches_at_20(boards, tmp_path):
+    server = boards(faults=FaultConfig(blackout_windows=((300, 60),), direction="to_board"))
+    log = tmp_path / "t.csv"
+    runner, summary = drive(server, cycles=600, log=log)
+    with open(log, newline="") as fh:
+        status = [int(r["status"]) for r in csv.DictReader(fh)]
+    hold = [bool(s & proto.STATUS_WATCHDOG_HOLD) for s in status]
+    ramp = [bool(s & proto.STATUS_WATCHDOG_RAMP) for s in status]
+    first_hold = hold.index(True)
+    assert hold[first_hold : first_hold + 5] == [True] * 5 and not hold[first_hold + 5]
+    assert ramp[first_hold + 5 : first_hold + 19] == [True] * 14
+    assert status[first_hold + 19] & proto.STATUS_COMM_LOST
+    assert server.board.stats.max_ms_to_comm_lost == 20.0
+    # the host saw the board disarm, went SAFE, and re-armed once commands got through again
+    assert modes(runner) == ["ARMING", "RUN", "SAFE", "ARMING", "RUN", "STOPPED"]
+    assert_nothing_corrupt_applied(runner, server)
+
+
+def test_board_reset_is_seen_and_the_runner_rearms(boards):
+    server = boards(faults=FaultConfig(reset_at_ms=(400,)))
+    runner, summary = drive(server, cycles=700)
+    assert server.board.stats.resets == 1
+    assert summary["board_resets_seen"] == 1
+    assert modes(runner) == ["ARMING", "RUN", "SAFE", "ARMING", "RUN", "STOPPED"]
+    assert_nothing_corrupt_applied(runner, server)
+
+
+def test_realtime_blackout_both_ways_safe_in_5_periods_comm_lost_by_20ms(boards):
+    server = boards(lockstep=False, faults=FaultConfig(blackout_windows=((500, 100),)))
+    runner, summary = drive(server, seconds=1.2, lockstep=False)
+    link_events = [e for e in runner.stats.safe_events if e["reason"] == "link"]
+    # never early: no SAFE before 5 frame periods without a good state (a loaded machine
+    # may add entries of its own, by stalling this process)
+    assert all(e["bad_frames"] >= 5 and e["ms_after_last_good"] >= 5.0 for e in link_events)
+    (blackout,) = [e for e in link_events if 480 <= e["last_good_board_ms"] <= 500]
+    # 5 periods plus the missing-frame grace; allow 3 ms for a loaded scheduler
+    assert blackout["ms_after_last_good"] <= 5 + TIMING.missing_grace_s * 1e3 + 3.0
+    assert server.board.stats.max_ms_to_comm_lost == 20.0
+    assert recovered(runner, "SAFE")
+    assert_nothing_corrupt_applied(runner, server)
+
+
+def test_port_vanishes_and_the_runner_reconnects(boards):
+    server = boards(lockstep=False, faults=FaultConfig(vanish_windows=((400, 150),)))
+    runner, summary = drive(server, seconds=1.5, lockstep=False)
+    assert server.stats.vanishes == 1
+    assert summary["reconnects"] >= 1 and summary["transport_errors"] >= 1
+    assert server.board.stats.max_ms_to_comm_lost == 20.0
+    assert recovered(runner, "CONNECTING")
+    assert_nothing_corrupt_applied(runner, server)
+
+
+def test_socket_url_link(boards):
+    server = boards(socket=True)
+    assert server.url.startswith("socket://127.0.0.1:")
+    runner, summary = drive(server, cycles=300)
+    assert modes(runner) == ["ARMING", "RUN", "STOPPED"]
+    assert summary["crc_errors"] == summary["timeouts"] == 0
+
+
+@settings(
+    max_examples=6,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(
+    seed=st.integers(0, 2**20),
+    drop=st.floats(0, 0.1),
+    flip=st.floats(0, 0.1),
+    garbage=st.floats(0, 0.05),
+    dup=st.floats(0, 0.05),
+    reorder=st.floats(0, 0.05),
+    blackout=st.floats(0, 0.005),
+)
+def test_any_fault_mix_keeps_the_invariants(
+    boards, seed, drop, flip, garbage, dup, reorder, blackout
+):
+    faults = FaultConfig(
+        drop=drop,
+        flip=flip,
+        garbage=garbage,
+        dup=dup,
+        reorder=reorder,
+        blackout=blackout,
+        blackout_ms=15,
+        seed=seed,
+    )
+    server = boards(faults=faults)
+    runner, summary = drive(server, cycles=400)
+    assert_nothing_corrupt_applied(runner, server)
+    if summary["max_frames_to_safe"]:
+        assert summary["max_frames_to_safe"] >= 5
+    assert server.board.stats.max_ms_to_comm_lost in (0.0, 20.0)
+    server.stop()
+    last = server.board.last_valid_command
+    assert last is None or not last.flags & proto.CMD_ENABLE
