@@ -1,7 +1,7 @@
 //! Push-style stream decoder: feed it whatever the UART delivered, get frames back.
 
 use crate::error::DecodeError;
-use crate::frame::{decode_frame, Frame, MAX_ENCODED};
+use crate::frame::{decode_frame_inline, Frame, MAX_ENCODED};
 
 /// What one [`Accumulator::feed`] call produced. `remaining` is the part of the input not yet
 /// looked at: feed it again to get the next result.
@@ -78,7 +78,7 @@ impl Accumulator {
                     continue;
                 }
                 let result = match self.buf.get(..n) {
-                    Some(encoded) => decode_frame(encoded),
+                    Some(encoded) => decode_frame_inline(encoded),
                     None => Err(DecodeError::Overflow),
                 };
                 return match result {

@@ -278,6 +278,7 @@ impl StateFrame {
     }
 
     /// Writes the wire frame into `out`, returning its length ([`crate::STATE_WIRE_LEN`]).
+    #[cfg_attr(feature = "no-panic", no_panic::no_panic)]
     pub fn encode_into(&self, out: &mut [u8]) -> Result<usize, EncodeError> {
         copy_out(&self.to_wire()?, out)
     }
@@ -360,6 +361,7 @@ impl CommandFrame {
     }
 
     /// Writes the wire frame into `out`, returning its length ([`crate::COMMAND_WIRE_LEN`]).
+    #[cfg_attr(feature = "no-panic", no_panic::no_panic)]
     pub fn encode_into(&self, out: &mut [u8]) -> Result<usize, EncodeError> {
         copy_out(&self.to_wire()?, out)
     }
@@ -367,6 +369,7 @@ impl CommandFrame {
     /// The 16-bit digest a board echoes in `cmd_digest_echo`: the low 16 bits of the CRC-32
     /// of this command's payload (type byte to last torque, CRC excluded), which are also
     /// the first two CRC bytes on the wire. Fails like [`Self::to_wire`].
+    #[cfg_attr(feature = "no-panic", no_panic::no_panic)]
     pub fn digest(&self) -> Result<u16, EncodeError> {
         let p = self.payload()?;
         Ok(command_digest_of_payload(
@@ -401,6 +404,13 @@ pub fn command_digest_of_payload(payload: &[u8]) -> u16 {
 /// values ([`DecodeError::BadValue`]).
 #[cfg_attr(feature = "no-panic", no_panic::no_panic)]
 pub fn decode_payload(body: &[u8]) -> Result<Frame, DecodeError> {
+    decode_payload_inline(body)
+}
+
+// Inlined into every caller so that the `no-panic` proof of a caller does not depend on
+// LLVM inferring `nounwind` for a separate function.
+#[inline(always)]
+fn decode_payload_inline(body: &[u8]) -> Result<Frame, DecodeError> {
     if body.len() != STATE_BODY && body.len() != COMMAND_BODY {
         return Err(DecodeError::BadLength);
     }
@@ -439,6 +449,12 @@ pub fn decode_payload(body: &[u8]) -> Result<Frame, DecodeError> {
 /// Decodes one frame's COBS bytes (between two delimiters; one trailing 0x00 is allowed).
 #[cfg_attr(feature = "no-panic", no_panic::no_panic)]
 pub fn decode_frame(encoded: &[u8]) -> Result<Frame, DecodeError> {
+    decode_frame_inline(encoded)
+}
+
+/// [`decode_frame`], always inlined (see `decode_payload_inline`).
+#[inline(always)]
+pub(crate) fn decode_frame_inline(encoded: &[u8]) -> Result<Frame, DecodeError> {
     let encoded = match encoded.split_last() {
         Some((0, rest)) => rest,
         _ => encoded,
@@ -449,11 +465,11 @@ pub fn decode_frame(encoded: &[u8]) -> Result<Frame, DecodeError> {
     if encoded.contains(&0) {
         return Err(DecodeError::Cobs);
     }
+    // cobs::decode runs the byte-wise state machine, whose writes are all checked, so the
+    // whole path is provably panic-free (the `no-panic` feature checks that at link time).
     let mut buf = [0u8; MAX_ENCODED];
-    let work = buf.get_mut(..encoded.len()).ok_or(DecodeError::BadLength)?;
-    work.copy_from_slice(encoded);
-    let n = cobs::decode_in_place(work).map_err(|_| DecodeError::Cobs)?;
-    decode_payload(work.get(..n).ok_or(DecodeError::Cobs)?)
+    let report = cobs::decode(encoded, &mut buf).map_err(|_| DecodeError::Cobs)?;
+    decode_payload_inline(buf.get(..report.frame_size()).ok_or(DecodeError::Cobs)?)
 }
 
 #[cfg(test)]

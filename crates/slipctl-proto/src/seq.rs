@@ -68,6 +68,7 @@ impl SeqTracker {
     }
 
     /// Judges `seq` and, if it is accepted, makes it the last one.
+    #[cfg_attr(feature = "no-panic", no_panic::no_panic)]
     pub fn observe(&mut self, seq: u16) -> SeqEvent {
         let Some(last) = self.last else {
             self.last = Some(seq);
