@@ -15,6 +15,7 @@ import argparse
 import json
 import math
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -27,14 +28,14 @@ from slipctl.sim.experiments import (
     table_ii,
     world_with_mu,
 )
-from slipctl.sim.params import SensorParams
+from slipctl.sim.params import SensorParams, VehicleParams
 from slipctl.sim.terrain import FLAT, Obstacle
 from slipctl.sim.variants import COMPARED, STANDARD_GAINS, VARIANTS
 
 DEFAULT_OUT = Path("out")
 STEP_HEIGHTS_M = tuple(round(0.005 * k, 3) for k in range(1, 17))  # 5 … 80 mm
 RAMP_HEIGHTS_M = tuple(round(0.01 * k, 3) for k in range(1, 11))  # 10 … 100 mm
-MAP_HEIGHTS_M = tuple(round(0.01 * k, 3) for k in range(1, 16))  # 10 … 150 mm
+MAP_HEIGHTS_M = STEP_HEIGHTS_M
 MAP_MUS = (0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.2)
 MAP_CONTROLLERS = ("standard", "proposed")
 
@@ -96,10 +97,16 @@ def cmd_sim(args: argparse.Namespace) -> int:
         angle_noise_rad=args.angle_noise,
         seed=args.seed,
     )
+    vehicle = VehicleParams()
+    if args.stall_torque is not None:
+        vehicle = vehicle.with_changes(
+            motor=replace(vehicle.motor, stall_torque_nm=args.stall_torque)
+        )
     start = time.perf_counter()
     rec = run(
         args.controller,
         obstacle,
+        vehicle=vehicle,
         world=world_with_mu(args.mu),
         sensors=sensors,
         duration_s=args.duration,
@@ -222,17 +229,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         map_ctl = tuple(c for c in MAP_CONTROLLERS if c in controllers)
         mus = tuple(m for m in args.mus if m != 0.4)
         extra = height_sweep("step", MAP_HEIGHTS_M, map_ctl, mus, args.jobs, progress)
-        base = height_sweep(
-            "step",
-            tuple(h for h in MAP_HEIGHTS_M if h not in STEP_HEIGHTS_M),
-            map_ctl,
-            (0.4,),
-            args.jobs,
-            progress,
-        )
         grid_rows = [
             r
-            for r in steps + base + extra
+            for r in steps + extra
             if r["controller"] in map_ctl and round(r["height_m"], 3) in MAP_HEIGHTS_M
         ]
         heat = out / "robustness_map.png"
@@ -259,7 +258,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             c: {str(mu): h for mu, h in pts} for c, pts in sim_pts.items()
         }
         summary["quasi_static_vs_mu_m"] = {str(mu): h for mu, h in qs_pts}
-        rows += extra + base
+        rows += extra
     summary["runs"] = rows
     print(f"sweep took {time.perf_counter() - start:.1f} s on {args.jobs} processes")
     _write_json(args.json, _clean(summary))
@@ -278,6 +277,9 @@ def register(subparsers: Any) -> None:
     sim.add_argument("--run-length", type=float, default=1.0, help="ramp run [m]")
     sim.add_argument("--angle", type=float, default=None, help="ramp angle [deg] (overrides run)")
     sim.add_argument("--mu", type=float, default=0.4, help="static friction (μ_d = 0.75 μ_s)")
+    sim.add_argument(
+        "--stall-torque", type=float, default=None, help="motor stall torque at the wheel [N·m]"
+    )
     sim.add_argument("--duration", type=float, default=None, help="fixed duration [s]")
     sim.add_argument("--encoder-cpr", type=int, default=0, help="encoder counts per motor turn")
     sim.add_argument("--omega-noise", type=float, default=0.0, help="speed noise [rad/s]")

@@ -72,12 +72,6 @@ def robustness_heatmap(
     for col, ctl in enumerate(controllers):
         mus, heights, success = grid_of(rows, ctl, "success")
         _, _, slip = grid_of(rows, ctl, "slip_ratio_avg")
-        extent = (
-            1000 * heights[0],
-            1000 * heights[-1],
-            mus[0],
-            mus[-1],
-        )
         for row, (data, label, cmap, vmax) in enumerate(
             ((success, "climbed", "RdYlGn", 1.0), (100 * slip, "mean slip ratio [%]", "magma", 100))
         ):
@@ -89,9 +83,11 @@ def robustness_heatmap(
                 cmap=cmap,
                 vmin=0.0,
                 vmax=vmax,
-                extent=extent,
                 interpolation="nearest",
             )
+            # Categorical axes: the μ grid is not evenly spaced.
+            ax.set_xticks(range(len(heights))[::2], [f"{1000 * h:.0f}" for h in heights[::2]])
+            ax.set_yticks(range(len(mus)), [f"{m:.1f}" for m in mus])
             ax.set_title(f"{ctl}: {label}")
             ax.set_xlabel("step height [mm]")
             ax.set_ylabel("static friction μ_s")
