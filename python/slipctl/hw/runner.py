@@ -317,12 +317,13 @@ class Runner:
         """('good', frame, t) for the newest usable state, ('bad', …) or ('timeout', …)."""
         deadline = self._deadline_s()
         while True:
+            # Past the deadline still look once: a late loop may find a good state waiting.
             remaining = deadline - time.perf_counter()
-            if remaining <= 0:
-                return "timeout", None, time.perf_counter()
-            data = self.transport.read(remaining)
+            data = self.transport.read(max(remaining, 0.0))
             t_arrival = time.perf_counter()
             if not data:
+                if remaining <= 0:
+                    return "timeout", None, t_arrival
                 continue
             frames = self._decoder.feed(data)
             errors = self._count_decoder_errors()
@@ -347,6 +348,8 @@ class Runner:
             if errors:
                 self._errors_since_good += errors
                 return "bad", None, t_arrival
+            if remaining <= 0:
+                return "timeout", None, t_arrival
 
     def _count_decoder_errors(self) -> int:
         crc = self._decoder.crc_errors - self._crc_seen

@@ -1,0 +1,275 @@
+"""The runner's parts on their own: timing, the state machine on a raw pty, the checks."""
+
+from __future__ import annotations
+
+import os
+import time
+import tty
+
+import pytest
+
+import slipctl
+from slipctl import proto
+from slipctl.hw.corruption import find_corrupt_applied
+from slipctl.hw.runner import Mode, Runner, RunnerConfig
+from slipctl.hw.sentlog import SentLog
+from slipctl.hw.telemetry import TelemetryWriter
+from slipctl.hw.timing import LinkTiming
+from slipctl.hw.transport import SerialTransport, TransportError
+from slipctl.hw.usb_latency import latency_warning
+
+TIMING = LinkTiming.for_protocol(1e-3, 2_000_000)
+ARMED = proto.STATUS_ARMED
+
+
+# --------------------------------------------------------------------------- timing
+def test_timing_from_baud_and_frame_lengths():
+    # 10 bits per byte at 2 Mbaud = 5 µs per byte
+    assert TIMING.byte_time_s == pytest.approx(5e-6)
+    assert TIMING.state_frame_bytes == proto.STATE_WIRE_LEN + 1
+    assert TIMING.command_frame_bytes == proto.COMMAND_WIRE_LEN + 1
+    wire_s = (proto.STATE_WIRE_LEN + proto.COMMAND_WIRE_LEN + 2) * 5e-6
+    assert TIMING.deadline_s == pytest.approx(1e-3 - wire_s)
+    assert TIMING.missing_grace_s == pytest.approx(0.3e-3 + (proto.STATE_WIRE_LEN + 1) * 5e-6)
+
+
+def test_too_slow_baud_is_refused_by_name():
+    with pytest.raises(ValueError, match="baud 115200"):
+        LinkTiming.for_protocol(1e-3, 115_200)
+
+
+# ------------------------------------------------------------------ raw pty harness
+class RawBoard:
+    """The far end of a pty, driven by hand: frames in, commands out."""
+
+    def __init__(self) -> None:
+        self.master, self.slave = os.openpty()
+        tty.setraw(self.slave)
+        os.set_blocking(self.master, False)
+        self.url = os.ttyname(self.slave)
+        self.seq = 0
+        self.decoder = proto.Decoder()
+
+    def state(self, status: int = ARMED, faults: int = 0, seq: int | None = None) -> bytes:
+        if seq is None:
+            self.seq += 1
+            seq = self.seq
+        return proto.encode_state(
+            proto.StateFrame(seq=seq, status=status, faults=faults, omega_rad_s=[0.1] * 7)
+        )
+
+    def send(self, *frames: bytes) -> None:
+        os.write(self.master, b"".join(frames))
+
+    def commands(self) -> list[proto.CommandFrame]:
+        try:
+            data = os.read(self.master, 65536)
+        except BlockingIOError:
+            return []
+        return self.decoder.feed(data)
+
+    def close(self) -> None:
+        os.close(self.master)
+        os.close(self.slave)
+
+
+@pytest.fixture
+def raw():
+    board = RawBoard()
+    runner = Runner(
+        SerialTransport(board.url, TIMING),
+        slipctl.Controller(slipctl.ControllerConfig()),
+        RunnerConfig(vx_m_s=0.25, print_every_s=None),
+        log=lambda msg: None,
+    )
+    yield board, runner
+    runner.transport.close()
+    board.close()
+
+
+def bring_to_run(board: RawBoard, runner: Runner) -> None:
+    runner.cycle()  # connect
+    assert runner.mode == Mode.ARMING
+    for _ in range(proto.HOST_GOOD_RUN):
+        board.send(board.state())
+        runner.cycle()
+    assert runner.mode == Mode.RUN
+    board.commands()
+
+
+def test_arming_clears_latches_then_enables(raw):
+    board, runner = raw
+    runner.cycle()
+    board.send(board.state(status=proto.STATUS_JUST_RESET))
+    runner.cycle()
+    board.send(board.state(status=0))
+    runner.cycle()
+    flags = [c.flags for c in board.commands()]
+    assert flags == [proto.CMD_CLEAR_FAULT, proto.CMD_ENABLE]
+    assert runner.mode == Mode.ARMING  # not before HOST_GOOD_RUN good frames and ARMED
+
+
+def test_overrun_answers_only_the_newest_state(raw):
+    board, runner = raw
+    bring_to_run(board, runner)
+    board.send(board.state(), board.state(), board.state())
+    time.sleep(0.002)
+    runner.cycle()
+    cmds = board.commands()
+    assert len(cmds) == 1 and cmds[0].flags == proto.CMD_ENABLE
+    assert runner.stats.states_skipped == 2
+
+
+def test_corrupted_states_send_nothing_and_5_make_safe(raw):
+    board, runner = raw
+    bring_to_run(board, runner)
+    steps = runner.stats.control_steps
+    bad = bytearray(board.state())
+    bad[10] ^= 0x04
+    board.send(*[bytes(bad)] * 4)
+    time.sleep(0.002)
+    runner.cycle()
+    assert runner.mode == Mode.RUN and board.commands() == []
+    assert runner.stats.crc_errors == 4
+    board.send(bytes(bad))
+    runner.cycle()
+    assert runner.mode == Mode.SAFE
+    (disable,) = board.commands()
+    assert disable.flags == 0 and list(disable.tau_nm) == [0.0] * 7
+    assert runner.stats.control_steps == steps
+
+
+def test_silence_makes_safe_after_5_periods_not_sooner(raw):
+    board, runner = raw
+    bring_to_run(board, runner)
+    t0 = time.perf_counter()
+    timeouts = 0
+    while runner.mode == Mode.RUN:
+        runner.cycle()
+        timeouts += 1
+        assert time.perf_counter() - t0 < 1.0
+    elapsed_ms = (time.perf_counter() - t0) * 1e3
+    event = runner.stats.safe_events[-1]
+    assert event["bad_frames"] == 5
+    assert elapsed_ms >= 5.0 and event["ms_after_last_good"] >= 5.0
+    assert [c.flags for c in board.commands()] == [0]  # nothing but the SAFE disable
+
+
+def test_saturated_or_stale_states_are_never_used(raw):
+    board, runner = raw
+    bring_to_run(board, runner)
+    steps = runner.stats.control_steps
+    board.send(board.state(faults=proto.FAULT_MEAS_RANGE))
+    runner.cycle()
+    assert runner.stats.untrusted_states == 1 and runner.stats.control_steps == steps
+    board.send(board.state(seq=board.seq - 3))  # an old frame, reordered
+    board.send(board.state())
+    time.sleep(0.002)
+    runner.cycle()
+    assert runner.stats.stale_states == 1 and runner.stats.control_steps == steps + 1
+
+
+def test_leaves_safe_only_after_a_run_of_in_sequence_good_frames(raw):
+    board, runner = raw
+    bring_to_run(board, runner)
+    while runner.mode == Mode.RUN:
+        runner.cycle()
+    for _ in range(proto.HOST_GOOD_RUN - 1):
+        board.send(board.state())
+        runner.cycle()
+    board.seq += 1  # a gap restarts the run
+    board.send(board.state())
+    runner.cycle()
+    assert runner.mode == Mode.SAFE
+    for _ in range(proto.HOST_GOOD_RUN - 1):
+        board.send(board.state())
+        runner.cycle()
+    assert runner.mode == Mode.ARMING
+
+
+def test_board_reboot_is_detected_by_just_reset(raw):
+    board, runner = raw
+    bring_to_run(board, runner)
+    board.seq = 0
+    board.send(board.state(status=proto.STATUS_JUST_RESET))
+    runner.cycle()
+    assert runner.stats.board_resets_seen == 1 and runner.mode == Mode.SAFE
+
+
+def test_transport_reports_a_missing_port_by_name(tmp_path):
+    t = SerialTransport(str(tmp_path / "ttyNOPE"), TIMING)
+    with pytest.raises(TransportError, match="ttyNOPE"):
+        t.open()
+
+
+# ------------------------------------------------------------------- the checks
+def _sent(*commands: proto.CommandFrame) -> SentLog:
+    log = SentLog()
+    for c in commands:
+        log.append(c.seq, proto.encode_command(c))
+    return log
+
+
+def test_corruption_check_finds_what_differs_and_survives_wrap():
+    a = proto.CommandFrame(seq=65535, flags=1, tau_nm=[0.5] * 7)
+    b = proto.CommandFrame(seq=0, flags=1, tau_nm=[0.25] * 7)
+    c = proto.CommandFrame(seq=1, flags=0, tau_nm=[0.0] * 7)
+    sent = _sent(a, b, c)
+    assert find_corrupt_applied(sent, [a, c]) == []
+    changed = proto.CommandFrame(seq=0, flags=1, tau_nm=[0.25] * 6 + [0.3])
+    assert [m.seq for m in find_corrupt_applied(sent, [a, changed])] == [0]
+    enabled = proto.CommandFrame(seq=1, flags=1, tau_nm=[0.0] * 7)
+    assert [m.seq for m in find_corrupt_applied(sent, [enabled])] == [1]
+    assert [m.seq for m in find_corrupt_applied(sent, [proto.CommandFrame(seq=7)])] == [7]
+
+
+def test_sent_log_round_trips():
+    log = _sent(*(proto.CommandFrame(seq=i, tau_nm=[i / 10] * 7) for i in range(5)))
+    assert len(log) == 5
+    assert [proto.decode(w).tau_nm[0] for _, w in log] == pytest.approx([i / 10 for i in range(5)])
+
+
+def test_usb_latency_timer_warning(tmp_path):
+    sysfs = tmp_path / "sys"
+    (sysfs / "ttyUSB0").mkdir(parents=True)
+    (sysfs / "ttyUSB0" / "latency_timer").write_text("16\n")
+    dev = tmp_path / "ttyUSB0"
+    dev.touch()
+    warning = latency_warning(str(dev), str(sysfs))
+    assert "latency_timer=16" in warning and "echo 1" in warning
+    (sysfs / "ttyUSB0" / "latency_timer").write_text("1\n")
+    assert latency_warning(str(dev), str(sysfs)) is None
+    assert latency_warning("socket://127.0.0.1:1", str(sysfs)) is None
+
+
+def test_telemetry_close_writes_every_row(tmp_path):
+    path = tmp_path / "t.csv"
+    writer = TelemetryWriter(str(path))
+    row = (0.0, 0, "RUN", 1, 1, 0, *([0.0] * 14), 1.0)
+    for i in range(20_000):
+        writer.log((i * 1e-3, i, *row[2:]))
+    writer.close()
+    assert len(path.read_text().splitlines()) == 20_001
+    with pytest.raises(ValueError, match=".csv or .mcap"):
+        TelemetryWriter(str(tmp_path / "t.txt"))
+
+
+# ---------------------------------------------------------------------- the CLI
+@pytest.mark.parametrize(
+    ("spec", "named"), [("drop=abc", "'drop'"), ("dorp=0.1", "'dorp'"), ("flip=2", "flip=2")]
+)
+def test_hil_bad_faults_exit_2_naming_the_key(capsys, spec, named):
+    from slipctl.cli import main
+
+    assert main(["hil", "--lockstep", "--seconds", "0.1", "--faults", spec]) == 2
+    err = capsys.readouterr().err
+    assert named in err and "Traceback" not in err
+
+
+def test_hil_bad_numbers_are_argparse_errors(capsys):
+    from slipctl.cli import main
+
+    with pytest.raises(SystemExit) as info:
+        main(["hil", "--seconds", "-1"])
+    assert info.value.code == 2
+    assert "positive" in capsys.readouterr().err
