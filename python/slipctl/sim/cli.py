@@ -173,16 +173,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
             path = out / f"fig10_{name}.png"
             fig10(std, prop, path, f"Fig. 10 as simulated: {std.obstacle.describe()}")
             print(f"wrote {path}")
-    lit = ("literal", "standard"), ("literal", "proposed")
-    if all(k in records for k in lit):
-        mcap_path = out / "proposed_literal.mcap"
-        write_mcap(records[lit[1]], mcap_path, decimate=10)
-        print(f"wrote {mcap_path}")
+    # The 30° slope: the steepest reading every controller climbs.
+    pair = ("slope30", "standard"), ("slope30", "proposed")
+    if all(k in records for k in pair):
+        mcap_path = out / "proposed_slope30.mcap"
+        write_mcap(records[pair[1]], mcap_path, decimate=10)
+        print(f"wrote {mcap_path} (every 10th tick)")
         if not args.no_gif:
             from slipctl.sim.animation import climb_gif
 
-            gif_path = out / "climb_literal.gif"
-            climb_gif([records[k] for k in lit], gif_path)
+            gif_path = out / "climb_slope30.gif"
+            climb_gif([records[k] for k in pair], gif_path)
             print(f"wrote {gif_path}")
     print(f"compare took {time.perf_counter() - start:.1f} s")
     _write_json(args.json, _clean({"gains": STANDARD_GAINS, "table_ii": metrics}))

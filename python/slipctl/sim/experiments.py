@@ -1,7 +1,8 @@
 """The paper's experiments, run on the simulated vehicle.
 
 * Table II: the 0.1 m obstacle as a slope, read literally (0.1 m rise over
-  1 m, 5.7°) and as a 45° slope, every controller variant.
+  1 m, 5.7°), as a 45° slope, and at 30° (the steepest of the three that
+  every controller climbs), every controller variant.
 * Step height: the highest vertical step and the highest 45° ramp each
   controller climbs (a height sweep).
 * Robustness map: climb success and slip over friction × step height.
@@ -47,6 +48,7 @@ def table_ii_obstacles() -> dict[str, Obstacle]:
     return {
         "literal": Obstacle.ramp(0.1, 1.0),
         "slope45": Obstacle.ramp_angle(0.1, 45.0),
+        "slope30": Obstacle.ramp_angle(0.1, 30.0),
     }
 
 

@@ -36,7 +36,7 @@ def _smooth(x: np.ndarray, ticks: int = 50) -> np.ndarray:
         return np.where(den > ticks / 2, num / den, np.nan)
 
 
-def fig10(standard: Record, proposed: Record, path: Path, title: str) -> None:
+def fig10(standard: Record, proposed: Record, path: Path, title: str, dpi: int = 90) -> None:
     """Slip ratio, output traction and drive traction per wheel, standard vs proposed."""
     fig, axes = plt.subplots(3, 2, figsize=(10, 8), sharex="col", sharey="row")
     r = standard.vehicle.wheel_radius_m
@@ -59,7 +59,7 @@ def fig10(standard: Record, proposed: Record, path: Path, title: str) -> None:
         ax.grid(alpha=0.3)
     fig.suptitle(f"{title} (50 ms moving mean)")
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
 
 
