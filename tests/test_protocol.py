@@ -256,6 +256,21 @@ def test_golden_covers_every_outcome():
     }
 
 
+def test_worked_example_in_the_spec_matches_the_golden_vectors():
+    doc = (Path(__file__).parent.parent / "docs" / "protocol.md").read_text()
+    blocks = [b.split("```")[0] for b in doc.split("```\n")[1::2]]
+    hex_blocks = set()
+    for b in blocks:
+        text = "".join(b.split())
+        if text and all(c in "0123456789abcdef" for c in text):
+            hex_blocks.add(text)
+    wires = {v["name"]: v["wire_hex"] for v in VECTORS["frames"]}
+    assert wires["command_typical"] in hex_blocks
+    assert wires["state_typical"] in hex_blocks
+    crc = next(v["crc32"] for v in VECTORS["frames"] if v["name"] == "command_typical")
+    assert f"0x{crc:08X}" in doc
+
+
 # --- API details ---------------------------------------------------------------------------------
 
 

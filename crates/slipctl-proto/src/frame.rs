@@ -65,7 +65,8 @@ pub struct StateFrame {
     pub tilt_pitch_rad: f32,
     /// Body roll from the tilt meters [rad], LSB 1e-4.
     pub tilt_roll_rad: f32,
-    /// Command frames the board rejected (CRC or framing) since boot, wrapping count.
+    /// Command frames the board rejected for a CRC mismatch since boot, wrapping count (every
+    /// lost command, whatever the reason, shows in `rx_seq_gaps`).
     pub rx_crc_errors: u16,
     /// Command sequence numbers the board never received since boot, wrapping count.
     pub rx_seq_gaps: u16,
