@@ -102,10 +102,15 @@ def cmd_sim(args: argparse.Namespace) -> int:
         vehicle = vehicle.with_changes(
             motor=replace(vehicle.motor, stall_torque_nm=args.stall_torque)
         )
+    gains = dict(STANDARD_GAINS)
+    for key in ("kp", "ki", "kd"):
+        if getattr(args, key) is not None:
+            gains[key] = getattr(args, key)
     start = time.perf_counter()
     rec = run(
         args.controller,
         obstacle,
+        gains=gains,
         vehicle=vehicle,
         world=world_with_mu(args.mu),
         sensors=sensors,
@@ -114,7 +119,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - start
     m = run_metrics(rec).to_dict()
     m["real_time_factor"] = float(rec.time_s[-1] / wall)
-    print(f"{args.controller} on {obstacle.describe()}, μ_s = {args.mu}")
+    print(f"{args.controller} on {obstacle.describe()}, μ_s = {args.mu}, gains {gains}")
     outcome = "climbed" if rec.success else ("stalled" if rec.stalled else "did not climb")
     print(f"  {outcome}; simulated {rec.time_s[-1]:.2f} s in {wall:.2f} s")
     for name, w in m["wheels"].items():
@@ -124,7 +129,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
             f" force ratio {pct['force_ratio']:5.1f} %, traction used"
             f" {pct['traction_used']:5.1f} %, slip distance {w['slip_distance_m']:.3f} m"
         )
-    print(f"  energy {m['energy_j']:.1f} J, mean c {m['mean_c']}")
+    mean_c = m["mean_c"] if m["mean_c"] is not None else float("nan")
+    print(f"  energy {m['energy_j']:.1f} J, mean c over the window {mean_c:.3f}")
     if args.mcap:
         from slipctl.sim.telemetry import write_mcap
 
@@ -281,6 +287,8 @@ def register(subparsers: Any) -> None:
     sim.add_argument(
         "--stall-torque", type=float, default=None, help="motor stall torque at the wheel [N·m]"
     )
+    for key, unit in (("kp", "N·m/(rad/s)"), ("ki", "N·m/rad"), ("kd", "N·m·s/rad")):
+        sim.add_argument(f"--{key}", type=float, default=None, help=f"PID {key} [{unit}]")
     sim.add_argument("--duration", type=float, default=None, help="fixed duration [s]")
     sim.add_argument("--encoder-cpr", type=int, default=0, help="encoder counts per motor turn")
     sim.add_argument("--omega-noise", type=float, default=0.0, help="speed noise [rad/s]")
