@@ -7,6 +7,9 @@ from typing import Any
 from slipctl.sim.experiments import PAPER_TABLE_II
 from slipctl.sim.metrics import AXLE_NAMES
 
+# Below this mean slip ratio a relative change is a ratio of noise.
+MEANINGFUL_SLIP = 0.01
+
 
 def _pct(v: Any) -> str:
     return "   —" if v is None else f"{100 * float(v):5.1f}"
@@ -45,8 +48,10 @@ def table_ii_text(obstacle: str, metrics: dict[str, dict[str, Any]]) -> str:
 def relative_gain_text(metrics: dict[str, dict[str, Any]]) -> str:
     """The paper's way of stating the gain: −54.5 % slip, +37.2 % transmit."""
     std, prop = metrics.get("standard"), metrics.get("proposed")
-    if not std or not prop or std["slip_ratio_avg"] in (None, 0):
+    if not std or not prop or std["slip_ratio_avg"] is None or prop["slip_ratio_avg"] is None:
         return ""
+    if abs(std["slip_ratio_avg"]) < MEANINGFUL_SLIP:
+        return "standard slip below 1 %: a relative change is not meaningful"
     ds = (std["slip_ratio_avg"] - prop["slip_ratio_avg"]) / std["slip_ratio_avg"]
     pt = prop["power_ratio_avg"]
     dt = (pt - std["power_ratio_avg"]) / pt if pt else float("nan")
