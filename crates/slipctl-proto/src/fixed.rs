@@ -45,7 +45,7 @@ pub const ANGLE: Scale = Scale {
 };
 
 impl Scale {
-    /// The largest magnitude that encodes, `32767 / counts_per_unit` [unit].
+    /// The largest magnitude that encodes, `32767 / counts_per_unit` \[unit\].
     pub fn max_value(&self) -> f32 {
         MAX_COUNT as f32 / self.counts_per_unit
     }
@@ -77,7 +77,7 @@ impl Scale {
         Ok(count as i16)
     }
 
-    /// The value of `count` [unit]. `-32768` decodes too (to `-32768 / counts_per_unit`);
+    /// The value of `count` \[unit\]. `-32768` decodes too (to `-32768 / counts_per_unit`);
     /// rejecting it is the frame decoder's job.
     pub fn decode(&self, count: i16) -> f32 {
         count as f32 / self.counts_per_unit

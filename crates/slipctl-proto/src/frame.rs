@@ -47,23 +47,23 @@ pub struct StateFrame {
     pub cmd_seq_echo: u16,
     /// The digest ([`CommandFrame::digest`]) of that applied command.
     pub cmd_digest_echo: u16,
-    /// Board clock at the tick [µs], wrapping every 2³² µs (71.6 min).
+    /// Board clock at the tick \[µs\], wrapping every 2³² µs (71.6 min).
     pub board_time_us: u32,
     /// `STATUS_*` bits.
     pub status: u16,
     /// `FAULT_*` bits (latched until `CMD_CLEAR_FAULT` and the cause has gone).
     pub faults: u16,
-    /// Measured wheel speeds, each in its wheel's own positive direction [rad/s], LSB 0.01.
+    /// Measured wheel speeds, each in its wheel's own positive direction \[rad/s\], LSB 0.01.
     pub omega_rad_s: [f32; NUM_WHEELS],
-    /// Torques the board applied at this tick, wheel shaft [N·m], LSB 0.001.
+    /// Torques the board applied at this tick, wheel shaft \[N·m\], LSB 0.001.
     pub tau_nm: [f32; NUM_WHEELS],
-    /// Passive joint a, potentiometer [rad], LSB 1e-4.
+    /// Passive joint a, potentiometer \[rad\], LSB 1e-4.
     pub theta_a_rad: f32,
-    /// Passive joint b, potentiometer [rad], LSB 1e-4.
+    /// Passive joint b, potentiometer \[rad\], LSB 1e-4.
     pub theta_b_rad: f32,
-    /// Body pitch from the tilt meters (the paper's α) [rad], LSB 1e-4.
+    /// Body pitch from the tilt meters (the paper's α) \[rad\], LSB 1e-4.
     pub tilt_pitch_rad: f32,
-    /// Body roll from the tilt meters [rad], LSB 1e-4.
+    /// Body roll from the tilt meters \[rad\], LSB 1e-4.
     pub tilt_roll_rad: f32,
     /// Command frames the board rejected for a CRC mismatch since boot, wrapping count (every
     /// lost command, whatever the reason, shows in `rx_seq_gaps`).
@@ -79,7 +79,7 @@ pub struct CommandFrame {
     pub seq: u16,
     /// `CMD_*` bits; undefined bits must be zero.
     pub flags: u16,
-    /// Wheel-shaft torques to apply [N·m], LSB 0.001.
+    /// Wheel-shaft torques to apply \[N·m\], LSB 0.001.
     pub tau_nm: [f32; NUM_WHEELS],
 }
 

@@ -48,7 +48,7 @@ pub use seq::{seq_distance, seq_is_newer, seq_next, SeqEvent, SeqTracker, SEQ_RE
 /// Number of driven wheels, in the paper's order 1..7 (index 0..6).
 pub const NUM_WHEELS: usize = 7;
 
-/// No encoded frame, trailing 0x00 delimiter included, is longer than this [bytes].
+/// No encoded frame, trailing 0x00 delimiter included, is longer than this \[bytes\].
 pub const MAX_WIRE_LEN: usize = 64;
 
 /// Protocol version carried in byte 1 of every payload; a receiver rejects any other.
@@ -64,15 +64,15 @@ pub const MSG_COMMAND: u8 = 0xC3;
 
 /// Bytes of CRC-32 appended to every payload (little-endian).
 pub const CRC_LEN: usize = 4;
-/// Payload length of a state frame, CRC excluded [bytes].
+/// Payload length of a state frame, CRC excluded \[bytes\].
 pub const STATE_PAYLOAD_LEN: usize = 56;
-/// Payload length of a command frame, CRC excluded [bytes].
+/// Payload length of a command frame, CRC excluded \[bytes\].
 pub const COMMAND_PAYLOAD_LEN: usize = 20;
-/// Encoded length of a state frame on the wire, COBS overhead and delimiter included [bytes].
+/// Encoded length of a state frame on the wire, COBS overhead and delimiter included \[bytes\].
 ///
 /// COBS adds exactly one byte to any frame shorter than 254 bytes, so this is fixed.
 pub const STATE_WIRE_LEN: usize = STATE_PAYLOAD_LEN + CRC_LEN + 2;
-/// Encoded length of a command frame on the wire, COBS overhead and delimiter included [bytes].
+/// Encoded length of a command frame on the wire, COBS overhead and delimiter included \[bytes\].
 pub const COMMAND_WIRE_LEN: usize = COMMAND_PAYLOAD_LEN + CRC_LEN + 2;
 
 /// Command flag: drive the wheels with the frame's torques (the board arms after a run of
@@ -111,9 +111,9 @@ pub const FAULT_SENSOR: u16 = 1 << 11;
 /// (see [`StateFrame::saturate_to_wire`]); the host must not trust that frame's values.
 pub const FAULT_MEAS_RANGE: u16 = 1 << 12;
 
-/// Watchdog: a board keeps the last torques this long without a valid command [ms].
+/// Watchdog: a board keeps the last torques this long without a valid command \[ms\].
 pub const WATCHDOG_HOLD_MS: u32 = 5;
-/// Watchdog: a board has ramped torque to zero and latches COMM_LOST at this age [ms].
+/// Watchdog: a board has ramped torque to zero and latches COMM_LOST at this age \[ms\].
 pub const WATCHDOG_ZERO_MS: u32 = 20;
 /// Consecutive valid in-sequence `CMD_ENABLE` commands a board needs before it arms.
 pub const ARM_RUN: u32 = 10;
