@@ -59,10 +59,12 @@ nostd:
 	cargo build --release --manifest-path crates/nostd-check/Cargo.toml
 	./crates/nostd-check/target/release/nostd-check
 
-# Link-time proof that Controller::step has no panic path.
+# Link-time proof that Controller::step and the protocol's encode/decode have no
+# panic path (#[no_panic] fails the link otherwise).
 nopanic:
 	cargo build --profile nopanic -p slipctl-core --features no-panic --example no_panic_step
 	./target/nopanic/examples/no_panic_step
+	cargo test -p slipctl-proto --profile nopanic --features no-panic --lib --tests
 
 lint: build
 	cargo fmt --all --check

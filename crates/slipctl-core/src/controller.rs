@@ -1,7 +1,7 @@
 //! The 1 kHz step: kinematics → PID → slip estimation → coordination.
 
 use crate::config::{ControllerConfig, KinematicsMode, SlipMode};
-use crate::kinematics::{BodyConfiguration, BodyTwist, Factors};
+use crate::kinematics::{BodyConfiguration, BodyTwist, Factors, ResolvedRow};
 use crate::pid::{Pid, PidCoefficients};
 use crate::slip;
 use crate::status::Status;
@@ -98,6 +98,8 @@ impl<const N: usize> Outputs<N> {
 pub struct Controller<const N: usize> {
     config: ControllerConfig<N>,
     coefficients: PidCoefficients,
+    rows: [ResolvedRow; N],
+    inv_radius: f32,
     pids: [Pid; N],
 }
 
@@ -106,6 +108,10 @@ impl<const N: usize> Controller<N> {
     pub(crate) fn from_valid(config: ControllerConfig<N>) -> Self {
         Controller {
             coefficients: PidCoefficients::new(&config.pid, config.period_s),
+            rows: core::array::from_fn(|i| {
+                ResolvedRow::new(&config.layout[i], config.r1_m, config.r2_m)
+            }),
+            inv_radius: 1.0 / config.wheel_radius_m,
             config,
             pids: [Pid::new(); N],
         }
@@ -147,8 +153,8 @@ impl<const N: usize> Controller<N> {
             .set_if(Status::KINEMATICS_SATURATED, factors.saturated);
 
         let mut limited = false;
-        let wheels = cfg
-            .layout
+        let wheels = self
+            .rows
             .iter()
             .zip(&inputs.omega_rad_s)
             .zip(&mut self.pids)
@@ -157,14 +163,8 @@ impl<const N: usize> Controller<N> {
             .zip(&mut out.i_nm)
             .zip(&mut out.d_nm)
             .zip(&mut out.tau_nm);
-        for (((((((geometry, &omega), pid), reference), p), i), d), tau) in wheels {
-            *reference = geometry.omega_ref_rad_s(
-                &factors,
-                cfg.r1_m,
-                cfg.r2_m,
-                cfg.wheel_radius_m,
-                &inputs.twist,
-            );
+        for (((((((row, &omega), pid), reference), p), i), d), tau) in wheels {
+            *reference = row.omega_ref_rad_s(&factors, self.inv_radius, &inputs.twist);
             let terms = pid.update(&self.coefficients, *reference, omega);
             limited |= terms.saturated;
             *p = terms.p_nm;
@@ -174,17 +174,17 @@ impl<const N: usize> Controller<N> {
         }
         out.status.set_if(Status::TORQUE_LIMITED, limited);
 
-        // The inputs were checked above and the torques are limited: the
-        // estimator's argument checks would only repeat that.
-        let summary = slip::estimate_trusted(
+        // The inputs were checked above and the torques are limited.
+        let slip = slip::estimate_fixed(
             &out.omega_ref_rad_s,
             &inputs.omega_rad_s,
             &out.tau_nm,
             &cfg.slip,
-            &mut out.active,
-            &mut out.slipping,
-            &mut out.c_i,
         );
+        out.active = slip.active;
+        out.slipping = slip.slipping;
+        out.c_i = slip.c_i;
+        let summary = slip.summary;
         out.status.insert(summary.status.0);
 
         out.c = match cfg.slip_mode {

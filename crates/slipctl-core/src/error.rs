@@ -36,6 +36,13 @@ pub enum SlipError {
         /// The length of `omega_ref`.
         expected: usize,
     },
+    /// More wheels than [`crate::slip::MAX_WHEELS`].
+    TooManyWheels {
+        /// The length of `omega_ref`.
+        len: usize,
+        /// The most the slice API compares.
+        max: usize,
+    },
     /// An input value is NaN or infinite.
     NonFinite {
         /// The argument holding it.
@@ -56,6 +63,12 @@ impl fmt::Display for SlipError {
                 f,
                 "`{field}` has {len} values but `omega_ref` has {expected}"
             ),
+            SlipError::TooManyWheels { len, max } => {
+                write!(
+                    f,
+                    "`omega_ref` has {len} values; at most {max} wheels are compared"
+                )
+            }
             SlipError::NonFinite { field, index } => {
                 write!(f, "`{field}[{index}]` is not finite")
             }

@@ -177,6 +177,45 @@ impl WheelGeometry {
     }
 }
 
+/// A layout row with the arms and the wheel radius folded in, so that a step
+/// evaluates a wheel's reference with four multiply-adds and no branch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ResolvedRow {
+    x_sign: f32,
+    /// Index into `[0, 1, front, rear]`.
+    x_factor: usize,
+    y_coef: f32,
+    yaw_arm_m: f32,
+}
+
+impl ResolvedRow {
+    /// Resolves `geometry` with the arms R1, R2.
+    pub fn new(geometry: &WheelGeometry, r1_m: f32, r2_m: f32) -> Self {
+        let row = geometry.row(&Factors::UNDEFORMED, r1_m, r2_m);
+        ResolvedRow {
+            x_sign: geometry.x_sign,
+            x_factor: match geometry.x_factor {
+                XFactor::None => 0,
+                XFactor::Unit => 1,
+                XFactor::Front => 2,
+                XFactor::Rear => 3,
+            },
+            y_coef: row[1],
+            yaw_arm_m: row[2],
+        }
+    }
+
+    /// The wheel's reference [rad/s]; `inv_radius` is 1/r [1/m]. Same value as
+    /// [`WheelGeometry::omega_ref_rad_s`].
+    pub fn omega_ref_rad_s(&self, factors: &Factors, inv_radius: f32, twist: &BodyTwist) -> f32 {
+        let table = [0.0, 1.0, factors.front, factors.rear];
+        // `x_factor` < 4 by construction; `get` keeps the step free of a panic path.
+        let x = self.x_sign * table.get(self.x_factor).copied().unwrap_or(0.0);
+        (x * twist.vx_m_s + self.y_coef * twist.vy_m_s + self.yaw_arm_m * twist.yaw_rate_rad_s)
+            * inv_radius
+    }
+}
+
 /// The bracketed matrix of eq. (2) for a layout, without the 1/(k·r) factor.
 /// Returns the matrix and whether a factor saturated.
 pub fn jacobian<const N: usize>(
@@ -202,7 +241,7 @@ mod tests {
     const R2: f32 = 0.22;
 
     fn close(a: f32, b: f32) -> bool {
-        libm::fabsf(a - b) <= 1e-6 * (1.0 + libm::fabsf(b))
+        (a - b).abs() <= 1e-6 * (1.0 + (b).abs())
     }
 
     #[test]
@@ -271,7 +310,7 @@ mod tests {
         assert!(f.saturated);
         assert!(f.rear.is_finite());
         // numerator cos(−90°) ≈ 0 too, so only finiteness and the bound are certain:
-        assert!(libm::fabsf(f.rear) <= 1.0 / 0.05 + 1e-3);
+        assert!((f.rear).abs() <= 1.0 / 0.05 + 1e-3);
         // A front denominator at 90° (f32 cos gives −4.4e-8 there) with a non-zero
         // numerator hits the bound exactly, with the sign of the numerator:
         let body = BodyConfiguration {

@@ -84,9 +84,16 @@ pub struct PidTerms {
 }
 
 /// `v` held within ±`bound`. Unlike `f32::clamp` it has no panic path (clamp
-/// asserts min ≤ max), which keeps the step provably panic-free.
+/// asserts min ≤ max), and plain comparisons are cheaper than NaN-aware
+/// `max`/`min`: the step's values are finite by construction.
 fn limit(v: f32, bound: f32) -> f32 {
-    v.max(-bound).min(bound)
+    if v > bound {
+        bound
+    } else if v < -bound {
+        -bound
+    } else {
+        v
+    }
 }
 
 /// The state of one wheel's PID.
@@ -141,7 +148,7 @@ impl Pid {
 
         let candidate = self.integral_nm + k.ki_dt * error;
         let unsat = p + candidate + d;
-        let winding_up = libm::fabsf(unsat) > k.limit && (unsat > 0.0) == (error > 0.0);
+        let winding_up = (unsat).abs() > k.limit && (unsat > 0.0) == (error > 0.0);
         if !winding_up {
             self.integral_nm = candidate;
         }
@@ -154,7 +161,7 @@ impl Pid {
             i_nm: self.integral_nm,
             d_nm: d,
             output_nm: output,
-            saturated: libm::fabsf(sum) > k.limit,
+            saturated: (sum).abs() > k.limit,
         }
     }
 

@@ -40,12 +40,100 @@ pub struct SlipSummary {
     pub status: Status,
 }
 
-/// Estimates slip from references `omega_ref` and measurements `omega` [rad/s] and
-/// the PID tractions `tau` [N·m], writing per wheel whether it is active, whether
-/// it slips and its c_i.
+/// The most wheels the slice API [`estimate`] compares at once.
+pub const MAX_WHEELS: usize = 16;
+
+/// The per-wheel results of [`estimate_fixed`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SlipOutcome<const N: usize> {
+    /// Whether each wheel took part (|ω_ref| ≥ `active_min_rad_s`).
+    pub active: [bool; N],
+    /// Whether each wheel met both conditions.
+    pub slipping: [bool; N],
+    /// Each wheel's c_i.
+    pub c_i: [f32; N],
+    /// c, the number of active wheels and the flags.
+    pub summary: SlipSummary,
+}
+
+/// Estimates slip for `N` wheels from references `omega_ref` and measurements
+/// `omega` [rad/s] and the PID tractions `tau` [N·m].
 ///
-/// Every slice must have `omega_ref.len()` elements and every input must be
-/// finite; otherwise nothing is written and an error names the argument.
+/// The inputs must be finite (the controller checks its inputs and limits its
+/// torques; [`estimate`] checks for other callers). A non-finite value cannot
+/// make this panic, only give a meaningless answer.
+#[cfg_attr(feature = "no-panic", no_panic::no_panic)]
+pub fn estimate_fixed<const N: usize>(
+    omega_ref: &[f32; N],
+    omega: &[f32; N],
+    tau: &[f32; N],
+    params: &SlipParams,
+) -> SlipOutcome<N> {
+    let mut out = SlipOutcome {
+        active: [false; N],
+        slipping: [false; N],
+        c_i: [1.0; N],
+        summary: SlipSummary {
+            c: 1.0,
+            active_count: 0,
+            status: Status::empty(),
+        },
+    };
+    // Pass 1: each wheel in its drive direction, and the sums over the active set.
+    let mut over = [0.0f32; N];
+    let mut drive = [0.0f32; N];
+    let mut sum_o = 0.0f32;
+    let mut sum_m = 0.0f32;
+    let mut n_a = 0usize;
+    for i in 0..N {
+        let r = omega_ref[i];
+        let active = r != 0.0 && r.abs() >= params.active_min_rad_s;
+        out.active[i] = active;
+        if active {
+            let d = 1.0f32.copysign(r);
+            over[i] = d * (omega[i] - r);
+            drive[i] = d * tau[i];
+            sum_o += over[i];
+            sum_m += drive[i];
+            n_a += 1;
+        }
+    }
+    out.summary.active_count = n_a;
+    if n_a < 2 {
+        out.summary.status.insert(Status::TOO_FEW_ACTIVE);
+        return out;
+    }
+
+    // Pass 2: compare each active wheel with the mean of the others.
+    let inv_others = 1.0 / (n_a - 1) as f32;
+    let mut c = 1.0f32;
+    for i in 0..N {
+        if !out.active[i] {
+            continue;
+        }
+        let o_bar = (sum_o - over[i]) * inv_others;
+        let m_bar = (sum_m - drive[i]) * inv_others;
+        if over[i] > o_bar && drive[i] < m_bar {
+            out.slipping[i] = true;
+            out.summary.status.insert(Status::SLIP_DETECTED);
+            if m_bar > 0.0 {
+                // max/min rather than clamp: no panic path.
+                let ci = (drive[i] / m_bar).max(params.c_floor).min(1.0);
+                out.c_i[i] = ci;
+                c = c.min(ci);
+            } else {
+                out.summary.status.insert(Status::NONPOSITIVE_MEAN);
+            }
+        }
+    }
+    out.summary.c = c;
+    out
+}
+
+/// [`estimate_fixed`] on slices of any length from 0 to [`MAX_WHEELS`], with the
+/// arguments checked: every slice must have `omega_ref.len()` elements and every
+/// input must be finite; otherwise nothing is written and the error names the
+/// argument.
 pub fn estimate(
     omega_ref: &[f32],
     omega: &[f32],
@@ -56,6 +144,12 @@ pub fn estimate(
     c_i: &mut [f32],
 ) -> Result<SlipSummary, SlipError> {
     let n = omega_ref.len();
+    if n > MAX_WHEELS {
+        return Err(SlipError::TooManyWheels {
+            len: n,
+            max: MAX_WHEELS,
+        });
+    }
     let lens: [(&'static str, usize); 5] = [
         ("omega", omega.len()),
         ("tau", tau.len()),
@@ -77,79 +171,15 @@ pub fn estimate(
             return Err(SlipError::NonFinite { field, index });
         }
     }
-    Ok(estimate_trusted(
-        omega_ref, omega, tau, params, active, slipping, c_i,
-    ))
-}
-
-/// [`estimate`] without the argument checks, for callers whose slices have equal
-/// lengths and finite values by construction (the controller: its inputs were
-/// checked and its torques are limited). Unequal lengths are not unsafe — the
-/// extra elements are ignored — only meaningless.
-#[cfg_attr(feature = "no-panic", no_panic::no_panic)]
-pub fn estimate_trusted(
-    omega_ref: &[f32],
-    omega: &[f32],
-    tau: &[f32],
-    params: &SlipParams,
-    active: &mut [bool],
-    slipping: &mut [bool],
-    c_i: &mut [f32],
-) -> SlipSummary {
-    // Pass 1: active set and the sums of over-speed and drive torque over it.
-    let mut sum_o = 0.0f32;
-    let mut sum_m = 0.0f32;
-    let mut n_a = 0usize;
-    for (((&r, &w), &t), a) in omega_ref.iter().zip(omega).zip(tau).zip(active.iter_mut()) {
-        *a = libm::fabsf(r) >= params.active_min_rad_s && r != 0.0;
-        if *a {
-            let d = libm::copysignf(1.0, r);
-            sum_o += d * (w - r);
-            sum_m += d * t;
-            n_a += 1;
-        }
-    }
-
-    let mut status = Status::empty();
-    slipping.fill(false);
-    c_i.fill(1.0);
-    if n_a < 2 {
-        status.insert(Status::TOO_FEW_ACTIVE);
-        return SlipSummary {
-            c: 1.0,
-            active_count: n_a,
-            status,
-        };
-    }
-
-    // Pass 2: compare each active wheel with the mean of the others.
-    let inv_others = 1.0 / (n_a - 1) as f32;
-    let mut c = 1.0f32;
-    let wheels = omega_ref.iter().zip(omega).zip(tau).zip(active.iter());
-    for ((((&r, &w), &t), &a), (s, ci)) in wheels.zip(slipping.iter_mut().zip(c_i.iter_mut())) {
-        if !a {
-            continue;
-        }
-        let d = libm::copysignf(1.0, r);
-        let o = d * (w - r);
-        let m = d * t;
-        let o_bar = (sum_o - o) * inv_others;
-        let m_bar = (sum_m - m) * inv_others;
-        *s = o > o_bar && m < m_bar;
-        if *s {
-            status.insert(Status::SLIP_DETECTED);
-            if m_bar > 0.0 {
-                // max/min rather than clamp: no panic path.
-                *ci = (m / m_bar).max(params.c_floor).min(1.0);
-            } else {
-                status.insert(Status::NONPOSITIVE_MEAN);
-            }
-        }
-        c = c.min(*ci);
-    }
-    SlipSummary {
-        c,
-        active_count: n_a,
-        status,
-    }
+    // Unused slots have ω_ref = 0: inactive, so they change nothing.
+    let pad = |src: &[f32]| {
+        let mut a = [0.0f32; MAX_WHEELS];
+        a.iter_mut().zip(src).for_each(|(d, s)| *d = *s);
+        a
+    };
+    let out = estimate_fixed(&pad(omega_ref), &pad(omega), &pad(tau), params);
+    active.copy_from_slice(&out.active[..n]);
+    slipping.copy_from_slice(&out.slipping[..n]);
+    c_i.copy_from_slice(&out.c_i[..n]);
+    Ok(out.summary)
 }
