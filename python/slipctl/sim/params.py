@@ -99,9 +99,9 @@ class WorldParams:
     mu_static: float = 0.4
     mu_dynamic: float = 0.3
     # A contact whose material slip speed is below this sticks (μ_s), above it
-    # slides (μ_d). 5 mm/s is 2 % of the running speed and ten times the
-    # residual tangential speed the solver leaves on a sticking contact
-    # (tests/test_sim_physics.py measures both).
+    # slides (μ_d). 5 mm/s is 2 % of the running speed and ~1000× the residual
+    # slip speed the solver leaves on a sticking contact (≤ 7 µm/s at F_t/N =
+    # 0.35, the friction-demand run of tests/test_sim_physics.py).
     stick_slip_threshold_m_s: float = 0.005
     # Wheels on floors: no bounce.
     elasticity: float = 0.0
