@@ -109,13 +109,21 @@ def step_limit_plot(
         mus, hs = zip(*sorted(pts), strict=True)
         ax.plot(mus, 1000 * np.array(hs), marker="o", label=f"simulated, {ctl}")
     mus, hs = zip(*sorted(quasi_static), strict=True)
-    ax.plot(mus, 1000 * np.minimum(np.array(hs), 0.2), "k--", label="quasi-static bound")
+    hs_mm = 1000 * np.array(hs)
+    finite = np.isfinite(hs_mm)
+    ax.plot(np.array(mus)[finite], hs_mm[finite], "k--", label="quasi-static friction bound")
+    for mu in np.array(mus)[~finite]:
+        # Unbounded by friction: the wheel can climb the step face.
+        ax.annotate("", (mu, 95), (mu, 70), arrowprops={"arrowstyle": "->", "color": "k"})
+    if (~finite).any():
+        ax.text(float(np.array(mus)[~finite][0]), 97, "no friction bound", fontsize=7)
     ax.axhline(66, color="gray", lw=0.8, ls=":")
     ax.text(mus[0], 68, "wheel radius", fontsize=7, color="gray")
+    ax.set_ylim(0.0, 110.0)
     ax.set_xlabel("static friction μ_s (μ_d = 0.75 μ_s)")
     ax.set_ylabel("highest step climbed [mm]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
