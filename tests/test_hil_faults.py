@@ -53,7 +53,7 @@ def modes(runner):
 def recovered(runner, after):
     """Back in RUN after the first change to mode ``after``."""
     m = modes(runner)
-    return after in m and "RUN" in m[m.index(after) :]
+    return after in m[1:] and "RUN" in m[m.index(after, 1) :]
 
 
 @pytest.mark.parametrize("kind", ["drop", "flip", "garbage", "dup", "reorder"])
@@ -91,7 +91,7 @@ def test_blackout_to_host_safe_after_exactly_5_frames_then_clear_fault_and_rearm
     # SAFE sent a disable at once, then nothing valid: the board latched COMM_LOST 20 ms later
     assert server.board.stats.comm_lost_latches == 1
     assert server.board.stats.max_ms_to_comm_lost == 20.0
-    assert modes(runner) == ["ARMING", "RUN", "SAFE", "ARMING", "RUN", "STOPPED"]
+    assert modes(runner) == ["SAFE", "ARMING", "RUN", "SAFE", "ARMING", "RUN", "STOPPED"]
     cleared = [seq for seq, wire in runner.sent_log if proto.decode(wire).flags & 2]
     assert len(cleared) >= 2  # the boot latch, then the COMM_LOST latch
     assert_nothing_corrupt_applied(runner, server)
@@ -111,7 +111,7 @@ def test_blackout_to_board_watchdog_holds_5_ramps_latches_at_20(boards, tmp_path
     assert status[first_hold + 19] & proto.STATUS_COMM_LOST
     assert server.board.stats.max_ms_to_comm_lost == 20.0
     # the host saw the board disarm, went SAFE, and re-armed once commands got through again
-    assert modes(runner) == ["ARMING", "RUN", "SAFE", "ARMING", "RUN", "STOPPED"]
+    assert modes(runner) == ["SAFE", "ARMING", "RUN", "SAFE", "ARMING", "RUN", "STOPPED"]
     assert_nothing_corrupt_applied(runner, server)
 
 
@@ -120,7 +120,7 @@ def test_board_reset_is_seen_and_the_runner_rearms(boards):
     runner, summary = drive(server, cycles=700)
     assert server.board.stats.resets == 1
     assert summary["board_resets_seen"] == 1
-    assert modes(runner) == ["ARMING", "RUN", "SAFE", "ARMING", "RUN", "STOPPED"]
+    assert modes(runner) == ["SAFE", "ARMING", "RUN", "SAFE", "ARMING", "RUN", "STOPPED"]
     assert_nothing_corrupt_applied(runner, server)
 
 
@@ -153,7 +153,7 @@ def test_socket_url_link(boards):
     server = boards(socket=True)
     assert server.url.startswith("socket://127.0.0.1:")
     runner, summary = drive(server, cycles=300)
-    assert modes(runner) == ["ARMING", "RUN", "STOPPED"]
+    assert modes(runner) == ["SAFE", "ARMING", "RUN", "STOPPED"]
     assert summary["crc_errors"] == summary["timeouts"] == 0
 
 

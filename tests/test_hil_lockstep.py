@@ -92,7 +92,7 @@ def test_lockstep_hil_equals_direct_controller_steps(hil_run):
     assert summary["crc_errors"] == summary["timeouts"] == summary["seq_gaps"] == 0
     assert summary["safe_entries"] == 0
     # one RUN stretch, from the moment the board armed to the end
-    assert [t[2] for t in runner.transitions] == ["ARMING", "RUN", "STOPPED"]
+    assert [t[2] for t in runner.transitions] == ["SAFE", "ARMING", "RUN", "STOPPED"]
     n = len(tau_hil)
     assert n > 700
     # Before RUN the plant stood still under zero torque, so the direct loop starts at rest.

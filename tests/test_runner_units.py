@@ -26,11 +26,11 @@ ARMED = proto.STATUS_ARMED
 def test_timing_from_baud_and_frame_lengths():
     # 10 bits per byte at 2 Mbaud = 5 µs per byte
     assert TIMING.byte_time_s == pytest.approx(5e-6)
-    assert TIMING.state_frame_bytes == proto.STATE_WIRE_LEN + 1
-    assert TIMING.command_frame_bytes == proto.COMMAND_WIRE_LEN + 1
-    wire_s = (proto.STATE_WIRE_LEN + proto.COMMAND_WIRE_LEN + 2) * 5e-6
-    assert TIMING.deadline_s == pytest.approx(1e-3 - wire_s)
-    assert TIMING.missing_grace_s == pytest.approx(0.3e-3 + (proto.STATE_WIRE_LEN + 1) * 5e-6)
+    assert TIMING.state_frame_bytes == proto.STATE_WIRE_LEN == 62
+    assert TIMING.command_frame_bytes == proto.COMMAND_WIRE_LEN == 26
+    # docs/protocol.md: 310 µs + 130 µs of line time at 2 Mbaud
+    assert TIMING.deadline_s == pytest.approx(1e-3 - 440e-6)
+    assert TIMING.missing_grace_s == pytest.approx(0.3e-3 + 310e-6)
 
 
 def test_too_slow_baud_is_refused_by_name():
@@ -49,24 +49,43 @@ class RawBoard:
         self.url = os.ttyname(self.slave)
         self.seq = 0
         self.decoder = proto.Decoder()
+        self.received: list[proto.CommandFrame] = []
+        self.last_cmd: proto.CommandFrame | None = None
 
     def state(self, status: int = ARMED, faults: int = 0, seq: int | None = None) -> bytes:
+        """A state frame echoing the last command this board received."""
         if seq is None:
             self.seq += 1
             seq = self.seq
-        return proto.encode_state(
-            proto.StateFrame(seq=seq, status=status, faults=faults, omega_rad_s=[0.1] * 7)
+        self._pull()
+        frame = proto.StateFrame(
+            seq=seq,
+            status=status,
+            faults=faults,
+            omega_rad_s=[0.1] * 7,
+            cmd_seq_echo=self.last_cmd.seq if self.last_cmd else 0,
+            cmd_digest_echo=proto.command_digest(self.last_cmd) if self.last_cmd else 0,
         )
+        return proto.encode_state(frame)
 
     def send(self, *frames: bytes) -> None:
         os.write(self.master, b"".join(frames))
 
-    def commands(self) -> list[proto.CommandFrame]:
+    def _pull(self) -> None:
         try:
             data = os.read(self.master, 65536)
         except BlockingIOError:
-            return []
-        return self.decoder.feed(data)
+            return
+        new = self.decoder.feed(data)
+        self.received += new
+        if new:
+            self.last_cmd = new[-1]
+
+    def commands(self) -> list[proto.CommandFrame]:
+        """Commands received since the last call."""
+        self._pull()
+        out, self.received = self.received, []
+        return out
 
     def close(self) -> None:
         os.close(self.master)
@@ -89,24 +108,35 @@ def raw():
 
 def bring_to_run(board: RawBoard, runner: Runner) -> None:
     runner.cycle()  # connect
-    assert runner.mode == Mode.ARMING
+    assert runner.mode == Mode.SAFE  # the host boots in SAFE
     for _ in range(proto.HOST_GOOD_RUN):
         board.send(board.state())
         runner.cycle()
+    assert runner.mode == Mode.ARMING
+    board.send(board.state())  # answered with the first ENABLE
+    runner.cycle()
+    assert runner.mode == Mode.ARMING
+    board.send(board.state())  # ARMED, echoing that ENABLE
+    runner.cycle()
     assert runner.mode == Mode.RUN
     board.commands()
 
 
-def test_arming_clears_latches_then_enables(raw):
+def test_boots_safe_then_clears_latches_then_enables(raw):
     board, runner = raw
     runner.cycle()
+    for _ in range(proto.HOST_GOOD_RUN):
+        board.send(board.state(status=proto.STATUS_JUST_RESET))
+        runner.cycle()
+    assert runner.mode == Mode.ARMING
     board.send(board.state(status=proto.STATUS_JUST_RESET))
     runner.cycle()
     board.send(board.state(status=0))
     runner.cycle()
     flags = [c.flags for c in board.commands()]
-    assert flags == [proto.CMD_CLEAR_FAULT, proto.CMD_ENABLE]
-    assert runner.mode == Mode.ARMING  # not before HOST_GOOD_RUN good frames and ARMED
+    # disables while SAFE (the last one sent in the cycle that re-armed), then the handshake
+    assert flags == [0] * proto.HOST_GOOD_RUN + [proto.CMD_CLEAR_FAULT, proto.CMD_ENABLE]
+    assert runner.mode == Mode.ARMING  # RUN only once the board reports ARMED
 
 
 def test_overrun_answers_only_the_newest_state(raw):
@@ -185,6 +215,30 @@ def test_leaves_safe_only_after_a_run_of_in_sequence_good_frames(raw):
         board.send(board.state())
         runner.cycle()
     assert runner.mode == Mode.ARMING
+
+
+def test_digest_mismatch_makes_safe(raw):
+    board, runner = raw
+    bring_to_run(board, runner)
+    sent = runner._cmd_seq
+    board.send(
+        proto.encode_state(
+            proto.StateFrame(seq=board.seq + 1, status=ARMED, cmd_seq_echo=sent, cmd_digest_echo=1)
+        )
+    )
+    board.seq += 1
+    runner.cycle()
+    assert runner.mode == Mode.SAFE and runner.stats.digest_mismatch_seqs == {sent}
+
+
+def test_seq_gap_of_5_lost_frames_makes_safe(raw):
+    board, runner = raw
+    bring_to_run(board, runner)
+    board.seq += proto.HOST_SAFE_AFTER
+    board.send(board.state())
+    runner.cycle()
+    assert runner.mode == Mode.SAFE
+    assert runner.stats.safe_events[-1]["bad_frames"] == proto.HOST_SAFE_AFTER
 
 
 def test_board_reboot_is_detected_by_just_reset(raw):

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 from dataclasses import asdict
@@ -38,6 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--applied-log", metavar="FILE", help="write applied commands as JSON lines"
     )
     parser.add_argument("--stats", metavar="FILE", help="write board statistics as JSON at exit")
+    parser.add_argument(
+        "--rt-priority", type=int, help="run the 1 ms clock SCHED_FIFO at this priority"
+    )
     return parser
 
 
@@ -49,6 +53,11 @@ def main(argv: list[str] | None = None) -> int:
     except (FaultSpecError, ValueError) as exc:
         print(f"firmware_sim: {exc}", file=sys.stderr)
         return 2
+    if args.rt_priority:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
+        except (PermissionError, ValueError, OSError) as exc:
+            print(f"firmware_sim: SCHED_FIFO refused ({exc}); normal priority", file=sys.stderr)
     link: BoardLink = PtyLink(args.pty) if args.pty else SocketLink(args.socket_port)
     server = FirmwareServer(Board(plant), link, faults, lockstep=args.lockstep)
 

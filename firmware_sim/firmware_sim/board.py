@@ -84,6 +84,7 @@ class BoardStats:
     comm_lost_latches: int = 0
     resets: int = 0
     clamped_ticks: int = 0
+    missed_command_ticks: int = 0  # armed, and no new valid command arrived for this tick
     # Board time from the last valid command to the COMM_LOST latch, worst case.
     max_ms_to_comm_lost: float = 0.0
     ms_to_comm_lost: list[float] = field(default_factory=list)
@@ -179,6 +180,8 @@ class Board:
         self.time_ticks += 1
         self.stats.ticks += 1
         cmd, self._pending = self._pending, None
+        if cmd is None and self.armed:
+            self.stats.missed_command_ticks += 1
         if cmd is not None:
             self._apply(cmd)
         wd = self.watchdog.tick(fed=cmd is not None)

@@ -39,6 +39,16 @@ def _baud(text: str) -> int:
     return value
 
 
+def _rt_priority(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"rt priority {text!r} is not an integer") from None
+    if not 1 <= value <= 99:
+        raise argparse.ArgumentTypeError(f"rt priority {text!r} must be in 1..99")
+    return value
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     run = subparsers.add_parser("run", help="drive the motor boards on a serial port at 1 kHz")
     run.add_argument(
@@ -59,6 +69,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument(
         "--seconds", type=_positive_float, help="stop after this long (default: until Ctrl-C)"
     )
+    run.add_argument(
+        "--rt-priority", type=_rt_priority, help="run the loop SCHED_FIFO at this priority (1..99)"
+    )
     run.set_defaults(func=cmd_run)
 
     hil = subparsers.add_parser(
@@ -78,6 +91,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     hil.add_argument("--json", help="write the summary here")
     hil.add_argument("--log", help="telemetry file (.csv or .mcap)")
     hil.add_argument("--quiet", action="store_true", help="no live counters")
+    hil.add_argument(
+        "--rt-priority", type=_rt_priority, help="SCHED_FIFO priority (1..99) for loop and boards"
+    )
     hil.set_defaults(func=cmd_hil)
 
 
@@ -102,6 +118,7 @@ def cmd_hil(args: argparse.Namespace) -> int:
         baud=args.baud,
         config_path=args.config,
         print_every_s=None if args.quiet else 1.0,
+        rt_priority=args.rt_priority,
     )
     try:
         summary = run_hil(opts)
@@ -128,9 +145,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     except (ValueError, OSError) as exc:
         print(f"slipctl run: {exc}", file=sys.stderr)
         return 2
+    from slipctl.hw.rtprio import set_realtime_priority
+
     warning = latency_warning(args.port)
     if warning:
         print(warning, file=sys.stderr)
+    if args.rt_priority:
+        warning = set_realtime_priority(args.rt_priority)
+        if warning:
+            print(warning, file=sys.stderr)
     runner = Runner(
         SerialTransport(args.port, timing),
         controller,

@@ -18,6 +18,7 @@ from types import SimpleNamespace
 from typing import Any
 
 from slipctl.hw.corruption import find_corrupt_applied
+from slipctl.hw.rtprio import set_realtime_priority
 from slipctl.hw.runner import Runner, RunnerConfig
 from slipctl.hw.telemetry import TelemetryWriter
 from slipctl.hw.timing import DEFAULT_BAUD, LinkTiming
@@ -39,6 +40,8 @@ class HilOptions:
     print_every_s: float | None = 1.0
     # None: thread for lockstep, subprocess for real time.
     firmware_in_thread: bool | None = None
+    # SCHED_FIFO priority for the loop (and a board subprocess, one below it); None: normal.
+    rt_priority: int | None = None
 
 
 def _import_firmware_sim() -> Any:
@@ -100,6 +103,8 @@ class _ProcessFirmware:
         cmd += ["--stats", self.stats_path]
         if opts.lockstep:
             cmd.append("--lockstep")
+        if opts.rt_priority:
+            cmd += ["--rt-priority", str(max(1, opts.rt_priority - 1))]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, env=env, text=True)
         assert self.proc.stdout is not None
         line = self.proc.stdout.readline()
@@ -138,7 +143,11 @@ def run_hil(opts: HilOptions) -> dict:
             if in_thread
             else _ProcessFirmware(fw, link_path, opts, tmp)
         )
+        # The writer thread starts before the priority change, so it stays at normal priority.
         telemetry = TelemetryWriter(opts.log_path) if opts.log_path else None
+        rt_warning = set_realtime_priority(opts.rt_priority) if opts.rt_priority else None
+        if rt_warning:
+            print(rt_warning, file=sys.stderr)
         runner = Runner(
             SerialTransport(firmware.url, timing),
             controller,
@@ -157,6 +166,8 @@ def run_hil(opts: HilOptions) -> dict:
             else:
                 summary = runner.run(duration_s=opts.seconds)
         finally:
+            if opts.rt_priority and hasattr(os, "sched_setscheduler"):
+                os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
             board = firmware.finish()
         wall_s = time.perf_counter() - t_start
     mismatches = find_corrupt_applied(runner.sent_log, board["applied"])
@@ -168,6 +179,8 @@ def run_hil(opts: HilOptions) -> dict:
             "max_ms_to_comm_lost": board["board"]["max_ms_to_comm_lost"],
             "comm_lost_latches": board["board"]["comm_lost_latches"],
             "board": {k: v for k, v in board["board"].items() if k != "ms_to_comm_lost"},
+            # Ticks at which an armed board had no new command: the deadline as the board sees it.
+            "board_missed_command_ticks": board["board"]["missed_command_ticks"],
             "board_applied_commands": len(board["applied"]),
             "board_last_command_enabled": bool(
                 board["last_valid_command_flags"] is not None
@@ -181,6 +194,7 @@ def run_hil(opts: HilOptions) -> dict:
             },
             "firmware": "thread" if in_thread else "subprocess",
             "plant": opts.plant,
+            "rt_priority": opts.rt_priority,
             "wall_s": round(wall_s, 3),
             "telemetry_rows": telemetry.rows_written if telemetry is not None else 0,
         }

@@ -1,15 +1,15 @@
 """The host control loop: wait for a state frame, step the controller, send the command.
 
-Modes (see docs/hardware.md for the diagram):
+Modes (docs/hardware.md has the diagram; docs/protocol.md the rules they implement):
 
-- CONNECTING: no port; retry every ``reconnect_interval_s``.
-- ARMING: good states answered with zero torque, CMD_CLEAR_FAULT while the board reports a
-  latched COMM_LOST, CMD_ENABLE otherwise; RUN once ``arm_good_frames`` good states in a row
-  were seen and the board reports ARMED.
-- RUN: every good state steps the controller and its torques go out with CMD_ENABLE.
+- CONNECTING: no port; retry every ``reconnect_interval_s``. Connecting leads to SAFE.
 - SAFE: zero torque, enable off. Entered after ``safe_after_bad_frames`` missing or invalid
-  state frames in a row, or when the board stops being armed; left for ARMING only after
-  ``rearm_good_frames`` good states in a row.
+  state frames in a row, on a seq gap that large, on an echo digest mismatch, on an
+  unencodable torque, or when the board stops being armed; left for ARMING only after
+  ``rearm_good_frames`` good states, each exactly the next seq.
+- ARMING: zero torque; CMD_CLEAR_FAULT while the board reports a latch (COMM_LOST,
+  JUST_RESET) or a fault, CMD_ENABLE otherwise; RUN once the board reports ARMED.
+- RUN: every good state steps the controller and its torques go out with CMD_ENABLE.
 
 A command is only ever computed from a state frame that decoded with a good CRC, whose
 sequence number is newer than every state used before, and that is the newest one read; a
@@ -90,8 +90,7 @@ class RunnerConfig:
     lockstep_timeout_s: float = 0.2
     # From the protocol: SAFE after this many missing or invalid state frames in a row ...
     safe_after_bad_frames: int = proto.HOST_SAFE_AFTER
-    # ... and this many good in-sequence ones before ARMING (from SAFE) or RUN (from ARMING).
-    arm_good_frames: int = proto.HOST_GOOD_RUN
+    # ... and this many good in-sequence ones before it re-arms (SAFE -> ARMING).
     rearm_good_frames: int = proto.HOST_GOOD_RUN
     reconnect_interval_s: float = 0.1
     # At exit: disable frames are sent until the board confirms it is disarmed, at least
@@ -106,7 +105,7 @@ class RunnerConfig:
     keep_sent_log: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("safe_after_bad_frames", "arm_good_frames", "rearm_good_frames"):
+        for name in ("safe_after_bad_frames", "rearm_good_frames"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         for name in ("vx_m_s", "vy_m_s", "yaw_rate_rad_s", "lockstep_timeout_s"):
@@ -140,6 +139,7 @@ class Runner:
         self._decoder = proto.Decoder()
         self._cmd_seq = 0
         self._sent_digest = np.full(SEQ_MOD, -1, dtype=np.int32)
+        self._sent_flags = np.zeros(SEQ_MOD, dtype=np.uint16)
         self._stop_requested: str | None = None
         self._t0 = time.perf_counter()
         self._ever_connected = False
@@ -205,6 +205,7 @@ class Runner:
             "stale_states": s.stale_states,
             "untrusted_states": s.untrusted_states,
             "latency_us": s.latency_summary_us(),
+            "latency_histogram": s.latency_histogram_us(self.timing.period_s),
             "deadline_us": round(self.timing.deadline_s * 1e6, 1),
             "deadline_misses": s.deadline_misses,
             "crc_errors": s.crc_errors,
@@ -276,7 +277,7 @@ class Runner:
             self._log(f"slipctl: reconnected to {self.transport.url}")
         self._ever_connected = True
         self._reset_link_state()
-        self._set_mode(Mode.ARMING)
+        self._set_mode(Mode.SAFE)  # the host boots (and reconnects) in SAFE
         if self.config.lockstep:
             self._write(_BARE_TICK)  # the simulated board waits for the host's first frame
 
@@ -286,6 +287,7 @@ class Runner:
         self._framing_seen = 0
         self._state_seq = proto.SeqTracker()
         self._in_sequence = False
+        self._last_gap = 0
         self._prev_just_reset = False
         self._t_good = time.perf_counter()
         self._errors_since_good = 0
@@ -297,7 +299,7 @@ class Runner:
         self.stats.transport_errors += 1
         self._log(f"slipctl: link lost: {exc}")
         if self.mode in (Mode.RUN, Mode.ARMING):
-            self._enter_safe(comm_fault=False, reason="link lost")
+            self._enter_safe(comm_fault=False, send=False, reason="link lost")
         self.transport.close()
         self._set_mode(Mode.CONNECTING)
         self._next_connect_s = time.perf_counter() + self.config.reconnect_interval_s
@@ -342,7 +344,9 @@ class Runner:
                         self.stats.states_skipped += 1
                     newest = frame
                 else:
+                    # Stale frames count towards SAFE but are no reason to stop waiting.
                     self.stats.stale_states += 1
+                    self._errors_since_good += 1
             if newest is not None:
                 return "good", newest, t_arrival
             if errors:
@@ -370,6 +374,7 @@ class Runner:
         kind, n = self._state_seq.observe(frame.seq)
         if kind == "stale":
             return False
+        self._last_gap = n if kind == "gap" else 0
         if kind == "gap":
             self.stats.seq_gaps += n
         # Good frames count towards re-arming only while they come in sequence.
@@ -387,15 +392,29 @@ class Runner:
         self._good_run = self._good_run + 1 if self._in_sequence else 1
         self._last_status = frame.status
         self._last_good_board_ms = frame.board_time_us / 1e3
-        self._check_digest(frame)
         armed = bool(frame.status & proto.STATUS_ARMED)
-        # Both latches are cleared by CMD_CLEAR_FAULT; until then the board will not arm.
-        latched = bool(frame.status & (proto.STATUS_COMM_LOST | proto.STATUS_JUST_RESET))
+        # Latches and faults are cleared by CMD_CLEAR_FAULT; until then the board won't arm.
+        latched = bool(
+            frame.status & (proto.STATUS_COMM_LOST | proto.STATUS_JUST_RESET)
+            or frame.faults & ~proto.FAULT_MEAS_RANGE
+        )
         tau = np.zeros(NUM_WHEELS)
         flags = 0
-        if self.mode == Mode.RUN and not armed:
-            self._log("slipctl: board no longer armed; SAFE")
-            self._enter_safe(comm_fault=False, send=False, reason="board disarmed")
+        mode_before = self.mode
+        if self.mode in (Mode.RUN, Mode.ARMING):
+            if not self._check_digest(frame):
+                self._log(
+                    f"slipctl: board applied seq {frame.cmd_seq_echo}, not what we sent; SAFE"
+                )
+                self._enter_safe(comm_fault=False, send=False, reason="digest mismatch")
+            elif self._last_gap >= self.config.safe_after_bad_frames:
+                # Frames lost on the link that no timeout saw (the loop itself was late).
+                self._enter_safe(comm_fault=True, bad_frames=self._last_gap, send=False)
+            elif self.mode == Mode.RUN and not armed:
+                self._log("slipctl: board no longer armed; SAFE")
+                self._enter_safe(comm_fault=False, send=False, reason="board disarmed")
+        else:
+            self._check_digest(frame)
         if self.mode == Mode.RUN:
             res = self.controller.step(
                 np.asarray(frame.omega_rad_s, dtype=float),
@@ -416,9 +435,9 @@ class Runner:
         elif self.mode == Mode.ARMING:
             flags = proto.CMD_CLEAR_FAULT if latched else proto.CMD_ENABLE
         elif self.mode == Mode.SAFE and self._good_run >= self.config.rearm_good_frames:
+            # The explicit re-arm: from the next state on, clear latches and enable.
             self._set_mode(Mode.ARMING)
-            self._good_run = 0
-            self._log("slipctl: link good again; ARMING")
+            self._log("slipctl: link good; ARMING")
         if self.mode != Mode.RUN:
             tau = np.zeros(NUM_WHEELS)
         cmd_mode = self.mode  # what the command was computed in, for the log
@@ -428,12 +447,9 @@ class Runner:
         st.latency_s.append(latency)
         if latency > self.timing.deadline_s:
             st.deadline_misses += 1
-        if (
-            self.mode == Mode.ARMING
-            and armed
-            and not latched
-            and self._good_run >= self.config.arm_good_frames
-        ):
+        # RUN once the board reports ARMED having applied one of our ENABLE commands.
+        armed_by_us = bool(self._sent_flags[frame.cmd_seq_echo] & proto.CMD_ENABLE)
+        if mode_before == Mode.ARMING == self.mode and armed and armed_by_us and not latched:
             self.controller.reset()
             self._set_mode(Mode.RUN)
             self._log("slipctl: board armed; RUN")
@@ -524,11 +540,10 @@ class Runner:
             self._log(f"slipctl: cannot encode command: {exc}; sending disable")
             frame = proto.CommandFrame(seq=seq, flags=0, tau_nm=[0.0] * NUM_WHEELS)
             wire = proto.encode_command(frame)
-            if self.mode == Mode.RUN:
-                self._set_mode(Mode.SAFE)
-                self.stats.safe_entries += 1
-                self.controller.reset()
+            if self.mode in (Mode.RUN, Mode.ARMING):
+                self._enter_safe(comm_fault=False, send=False, reason="unencodable torque")
         self._sent_digest[seq] = proto.command_digest(frame)
+        self._sent_flags[seq] = frame.flags
         if self.config.keep_sent_log:
             self.sent_log.append(seq, wire)
         self._write(wire)
@@ -538,37 +553,47 @@ class Runner:
     def _write(self, data: bytes) -> None:
         self.transport.write(data)
 
-    def _check_digest(self, frame: Any) -> None:
+    def _check_digest(self, frame: Any) -> bool:
         """The board echoes what it applied; it must be exactly what we sent under that seq."""
         if frame.status & proto.STATUS_JUST_RESET:
-            return  # nothing applied since boot
+            return True  # nothing applied since boot
         echo = frame.cmd_seq_echo
         if echo == self._last_echo_checked:
-            return
+            return True
         self._last_echo_checked = echo
         expected = int(self._sent_digest[echo])
         if expected >= 0 and expected != frame.cmd_digest_echo:
             self.stats.digest_mismatch_seqs.add(echo)
+            return False
+        return True
 
     # -------------------------------------------------------------------------- exit
     def _install_signal_handlers(self) -> Callable[[], None]:
+        """SIGTERM and a first Ctrl-C end the loop after the current cycle (a cycle cut in
+        half could leave a computed command unsent or a row unlogged); a second Ctrl-C
+        interrupts at once, and the exit path still sends the disable frames."""
         if threading.current_thread() is not threading.main_thread():
             return lambda: None
-        previous = signal.getsignal(signal.SIGTERM)
+        previous = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
 
-        def on_sigterm(signum: int, _frame: FrameType | None) -> None:
-            self.request_stop("SIGTERM")
+        def on_signal(signum: int, _frame: FrameType | None) -> None:
+            self.request_stop(signal.Signals(signum).name)
+            if signum == signal.SIGINT:
+                signal.signal(signal.SIGINT, signal.default_int_handler)
 
-        signal.signal(signal.SIGTERM, on_sigterm)
+        for sig in previous:
+            signal.signal(sig, on_signal)
 
         def restore() -> None:
-            signal.signal(signal.SIGTERM, previous)
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
 
         return restore
 
     def _shutdown(self, restore_signals: Callable[[], None]) -> None:
-        in_main = threading.current_thread() is threading.main_thread()
-        previous_int = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main else None
+        if threading.current_thread() is threading.main_thread():
+            # No Ctrl-C while the disable frames go out; restore_signals puts it back.
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
             self._send_exit_disables()
         finally:
@@ -579,8 +604,6 @@ class Runner:
                     self.telemetry.close()
             finally:
                 restore_signals()
-                if previous_int is not None:
-                    signal.signal(signal.SIGINT, previous_int)
 
     def _send_exit_disables(self) -> None:
         """Disable frames until the board confirms it is disarmed (bounded)."""

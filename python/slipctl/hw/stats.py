@@ -47,6 +47,14 @@ class RunStats:
             "n": int(lat.size),
         }
 
+    def latency_histogram_us(self, period_s: float) -> dict[str, int]:
+        """Counts of cycles by state-to-command latency, in fractions of the period."""
+        lat = np.frombuffer(self.latency_s, dtype=np.float64) if self.latency_s else np.zeros(0)
+        edges = [0.0, 0.1, 0.25, 0.5, 0.75, 1.0, 2.0, 5.0, np.inf]
+        counts, _ = np.histogram(lat / period_s, bins=edges)
+        names = ["<10%", "10-25%", "25-50%", "50-75%", "75-100%", "1-2x", "2-5x", ">5x"]
+        return {f"{n} of period": int(c) for n, c in zip(names, counts, strict=True)}
+
     def live_line(self, mode: str) -> str:
         lat = self.latency_summary_us()
         return (

@@ -36,15 +36,11 @@ class LinkTiming:
 
     @classmethod
     def for_protocol(cls, period_s: float, baud: int) -> LinkTiming:
-        """Frame lengths from ``slipctl.proto`` itself (fixed-size payloads)."""
+        """Frame lengths from ``slipctl.proto`` (COBS adds exactly one byte below 254 bytes,
+        so they are fixed whatever the values)."""
         from slipctl import proto
 
-        state = len(proto.encode_state(proto.StateFrame()))
-        command = len(proto.encode_command(proto.CommandFrame()))
-        # COBS can add a byte for a payload with no zero; MAX_WIRE_LEN bounds both.
-        return cls(
-            period_s, baud, min(state + 1, proto.MAX_WIRE_LEN), min(command + 1, proto.MAX_WIRE_LEN)
-        )
+        return cls(period_s, baud, proto.STATE_WIRE_LEN, proto.COMMAND_WIRE_LEN)
 
     @property
     def byte_time_s(self) -> float:
