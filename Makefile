@@ -79,6 +79,7 @@ fmt: build
 
 bench: build
 	cargo bench -p slipctl-benches
+	$(PY) benches/criterion_medians.py
 	$(PY) benches/python_step.py
 
 clean:

@@ -6,7 +6,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use slipctl_core::slip::{estimate, SlipParams};
+use slipctl_core::slip::{estimate, estimate_fixed, SlipParams};
 use slipctl_core::{BodyConfiguration, BodyTwist, ControllerConfig, Inputs};
 
 const DIR: [f32; 7] = [1.0, 0.0, -1.0, 1.0, 1.0, 0.0, -1.0];
@@ -32,7 +32,10 @@ fn inputs(k: u32) -> Inputs<7> {
 fn bench_step(c: &mut Criterion) {
     let precomputed: Vec<Inputs<7>> = (0..1000).map(inputs).collect();
     let mut group = c.benchmark_group("controller");
-    for (name, sees_c) in [("step_7_wheels", false), ("step_7_wheels_integrator_sees_c", true)] {
+    for (name, sees_c) in [
+        ("step_7_wheels", false),
+        ("step_7_wheels_integrator_sees_c", true),
+    ] {
         let mut cfg = ControllerConfig::paper();
         cfg.integrator_sees_c = sees_c;
         let mut ctl = cfg.try_build().unwrap();
@@ -59,7 +62,19 @@ fn bench_estimator(c: &mut Criterion) {
     let mut active = [false; 7];
     let mut slipping = [false; 7];
     let mut c_i = [0.0f32; 7];
-    c.bench_function("slip_estimate_7_wheels", |b| {
+    // What the step calls: fixed-size arrays, inputs trusted.
+    c.bench_function("slip_estimate_fixed_7_wheels", |b| {
+        b.iter(|| {
+            black_box(estimate_fixed(
+                black_box(&omega_ref),
+                black_box(&omega),
+                black_box(&tau),
+                &params,
+            ))
+        })
+    });
+    // The checked slice API the bindings use (length and finiteness checks, padding).
+    c.bench_function("slip_estimate_slices_7_wheels", |b| {
         b.iter(|| {
             black_box(estimate(
                 black_box(&omega_ref),
