@@ -158,3 +158,22 @@ def test_encoder_speed_is_unbiased():
     quantum = 2 * math.pi / (64 * VehicleParams().motor.gear_ratio) / 0.001
     assert np.all(np.abs(np.round(np.array(meas) / quantum) * quantum - meas) < 1e-9)
     assert np.mean(meas[500:]) == pytest.approx(np.mean(true[500:]), rel=0.02)
+
+
+def test_eq2_angles_from_potentiometer_and_tilt_meter():
+    ramp = Obstacle.ramp_angle(0.1, 30.0)
+    plant = VehiclePlant(ramp, sensors=SensorParams(eq2_source="joint_tilt"))
+    w = plant.world
+    # Drive until the front wheel is halfway up the ramp face, the others on the floor.
+    while w.front.y < 0.066 + 0.05:
+        s = plant.step(_wheel_torques(1.0, 0.5, 1.0), 0.001)
+        assert w.time_s < 3.0
+    assert w.middle.y < 0.067
+    assert s.theta_b_rad == pytest.approx(w.tilt_rad + w.pitch_joint_rad)
+    assert s.theta_a_rad == pytest.approx(-w.pitch_joint_rad)
+    assert s.alpha_rad == pytest.approx(w.tilt_rad)
+    # The contact source sees the slope under the front wheel; the tilt meter does not.
+    assert abs(plant.truth.config.alpha_rad - math.radians(30.0)) < 0.02
+    assert abs(s.alpha_rad) < 0.05
+    with pytest.raises(ValueError, match="eq2_source"):
+        VehiclePlant(FLAT, sensors=SensorParams(eq2_source="guess"))

@@ -95,6 +95,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
         encoder_counts_per_rev=args.encoder_cpr,
         omega_noise_rad_s=args.omega_noise,
         angle_noise_rad=args.angle_noise,
+        eq2_source=args.eq2_source,
         seed=args.seed,
     )
     vehicle = VehicleParams()
@@ -293,6 +294,12 @@ def register(subparsers: Any) -> None:
     sim.add_argument("--encoder-cpr", type=int, default=0, help="encoder counts per motor turn")
     sim.add_argument("--omega-noise", type=float, default=0.0, help="speed noise [rad/s]")
     sim.add_argument("--angle-noise", type=float, default=0.0, help="angle noise [rad]")
+    sim.add_argument(
+        "--eq2-source",
+        choices=("contact", "joint_tilt"),
+        default="contact",
+        help="eq. (2) angles from the contacts, or from potentiometer and tilt meter only",
+    )
     sim.add_argument("--seed", type=int, default=0)
     sim.add_argument("--tune", action="store_true", help="run the flat-ground gain selection")
     sim.add_argument("--mcap", help="write telemetry as MCAP")

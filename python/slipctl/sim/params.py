@@ -135,4 +135,11 @@ class SensorParams:
     # Potentiometer and tilt-meter noise [rad, 1σ] and quantisation [rad].
     angle_noise_rad: float = 0.0
     angle_quantum_rad: float = 0.0
+    # Where eq. (2)'s angles come from. "contact": the surface angles under the
+    # wheels (ground truth, so eq. (2)'s front factor is the exact rolling
+    # constraint; see configuration.py). "joint_tilt": only what the prototype
+    # measures, the pitch potentiometer j and the tilt meter β, read as
+    # θb = β + j (front link from the horizontal), θa = −j (so θa + θb = β,
+    # the rear link) and α = β; it cannot see the slope under the front wheel.
+    eq2_source: str = "contact"
     seed: int = 0

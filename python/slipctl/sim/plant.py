@@ -13,7 +13,9 @@ Each wheel's torque is limited by its own motor's speed–torque line at its own
 speed, every physics substep. Sensors are what the robot measures: encoder
 speeds relative to the body carrying the motor, the pitch-joint potentiometer
 and the tilt meter, with optional noise and quantisation (``SensorParams``).
-θa, θb and α are computed as ``slipctl.sim.configuration`` documents.
+θa, θb and α are computed as ``slipctl.sim.configuration`` documents (from the
+contacts), or from the potentiometer and tilt meter alone
+(``SensorParams.eq2_source = "joint_tilt"``).
 """
 
 from __future__ import annotations
@@ -72,6 +74,9 @@ class VehiclePlant:
     # -- Plant ----------------------------------------------------------------------
 
     def reset(self) -> Sensors:
+        source = self.sensor_params.eq2_source
+        if source not in ("contact", "joint_tilt"):
+            raise ValueError(f"eq2_source must be 'contact' or 'joint_tilt', not {source!r}")
         self.world = VehicleWorld(self.vehicle, self.world_params, self.obstacle, self.middle_x_m)
         self._rng = np.random.default_rng(self.sensor_params.seed)
         self._tau_wheel_nm = np.zeros(NUM_WHEELS)
@@ -188,13 +193,21 @@ class VehiclePlant:
         for w, (ax, sign) in enumerate(WHEEL_AXLE):
             if ax is not None:
                 omega[w] = sign * axle_speed[ax]
-        cfg = self.truth.config
+        if self.sensor_params.eq2_source == "joint_tilt":
+            joint = self._angle(self.world.pitch_joint_rad)
+            tilt = self._angle(self.world.tilt_rad)
+            theta_a, theta_b, alpha = -joint, tilt + joint, tilt
+        else:
+            cfg = self.truth.config
+            theta_a = self._angle(cfg.theta_a_rad)
+            theta_b = self._angle(cfg.theta_b_rad)
+            alpha = self._angle(cfg.alpha_rad)
         return Sensors(
             omega_rad_s=omega,
             tau_nm=self._tau_wheel_nm.copy(),
-            theta_a_rad=self._angle(cfg.theta_a_rad),
-            theta_b_rad=self._angle(cfg.theta_b_rad),
-            alpha_rad=self._angle(cfg.alpha_rad),
+            theta_a_rad=theta_a,
+            theta_b_rad=theta_b,
+            alpha_rad=alpha,
             tilt_roll_rad=0.0,
             time_s=self.world.time_s,
         )
