@@ -131,3 +131,20 @@ def test_board_applied_exactly_what_the_host_sent(hil_run):
     assert find_corrupt_applied(runner.sent_log, server.board.applied) == []
     assert len(server.board.applied) == summary["commands_sent"]
     assert summary["digest_mismatches"] == 0
+
+
+def test_the_simulators_vehicle_behind_the_same_plant_interface(tmp_path):
+    assert hasattr(pytest.importorskip("slipctl.sim.plant"), "VehiclePlant")
+    from slipctl.hw.hil import HilOptions, run_hil
+
+    log = tmp_path / "vehicle.csv"
+    summary = run_hil(
+        HilOptions(
+            seconds=0.5, lockstep=True, plant="vehicle", log_path=str(log), print_every_s=None
+        )
+    )
+    assert summary["plant"] == "vehicle" and summary["corrupt_commands_applied"] == 0
+    assert summary["control_steps"] > 400 and not summary["board_last_command_enabled"]
+    rows = [r for r in read_rows(log) if r["mode"] == "RUN"]
+    # the middle wheel (4) turns forward under the controller
+    assert float(rows[-1]["omega4_rad_s"]) > 0.5

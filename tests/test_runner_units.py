@@ -102,7 +102,11 @@ def raw():
         log=lambda msg: None,
     )
     yield board, runner
-    runner.transport.close()
+    # Hardware-style teardown: the runner's exit path must leave the board disabled.
+    runner._shutdown(lambda: None)
+    board.commands()
+    last = board.last_cmd
+    assert last is None or not last.flags & proto.CMD_ENABLE, "motors left enabled"
     board.close()
 
 
@@ -318,6 +322,17 @@ def test_hil_bad_faults_exit_2_naming_the_key(capsys, spec, named):
     assert main(["hil", "--lockstep", "--seconds", "0.1", "--faults", spec]) == 2
     err = capsys.readouterr().err
     assert named in err and "Traceback" not in err
+
+
+def test_bad_controller_config_exits_2_naming_the_key(tmp_path, capsys):
+    from slipctl.cli import main
+
+    toml = tmp_path / "vehicle.toml"
+    toml.write_text("kpp = 1.0\n")
+    assert main(["hil", "--lockstep", "--seconds", "0.1", "--config", str(toml)]) == 2
+    assert main(["run", "--port", "socket://127.0.0.1:9", "--config", str(toml)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("kpp") == 2 and "Traceback" not in err
 
 
 def test_hil_bad_numbers_are_argparse_errors(capsys):
