@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 import slipctl
 from firmware_sim import FaultConfig
 from slipctl import proto
-from slipctl.hw.corruption import find_corrupt_applied
+from slipctl.hw.corruption import find_corrupt_applied, find_out_of_order_applied
 from slipctl.hw.runner import Runner, RunnerConfig
 from slipctl.hw.telemetry import TelemetryWriter
 from slipctl.hw.timing import LinkTiming
@@ -44,6 +44,7 @@ def drive(server, *, cycles=None, seconds=None, log=None, lockstep=True, **confi
 def assert_nothing_corrupt_applied(runner, server):
     assert find_corrupt_applied(runner.sent_log, server.board.applied) == []
     assert runner.stats.digest_mismatch_seqs == set()
+    assert find_out_of_order_applied(server.board.applied) == []  # nothing stale applied
 
 
 def modes(runner):

@@ -15,6 +15,7 @@ def test_ten_seconds_real_time(faults):
     assert summary["firmware"] == "subprocess"
     assert summary["corrupt_commands_applied"] == 0
     assert summary["digest_mismatches"] == 0
+    assert summary["stale_commands_applied"] == 0
     assert not summary["board_last_command_enabled"] and not summary["board_armed_at_exit"]
     # 10 s at 1 kHz: the boards ticked for all of it, and the loop controlled most of it
     assert summary["board"]["ticks"] >= 9_900

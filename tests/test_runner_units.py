@@ -10,7 +10,7 @@ import pytest
 
 import slipctl
 from slipctl import proto
-from slipctl.hw.corruption import find_corrupt_applied
+from slipctl.hw.corruption import find_corrupt_applied, find_out_of_order_applied
 from slipctl.hw.runner import Mode, Runner, RunnerConfig
 from slipctl.hw.sentlog import SentLog
 from slipctl.hw.telemetry import TelemetryWriter
@@ -279,6 +279,12 @@ def test_corruption_check_finds_what_differs_and_survives_wrap():
     enabled = proto.CommandFrame(seq=1, flags=1, tau_nm=[0.0] * 7)
     assert [m.seq for m in find_corrupt_applied(sent, [enabled])] == [1]
     assert [m.seq for m in find_corrupt_applied(sent, [proto.CommandFrame(seq=7)])] == [7]
+
+
+def test_out_of_order_check():
+    seqs = [65534, 65535, 0, 1, 0, 2, 2, 3]
+    applied = [proto.CommandFrame(seq=s) for s in seqs]
+    assert find_out_of_order_applied(applied) == [0, 2]
 
 
 def test_sent_log_round_trips():

@@ -55,3 +55,16 @@ def find_corrupt_applied(
             mismatches.append(Mismatch(seq, f"sent flags={flags} tau={tau}, applied {entry}"))
         i = j + 1
     return mismatches
+
+
+def find_out_of_order_applied(applied: Iterable[Any]) -> list[int]:
+    """Seqs the board applied although it had already applied a newer one (a stale command
+    applied: the host's sequence only moves forward, across board resets too)."""
+    out: list[int] = []
+    last: int | None = None
+    for entry in applied:
+        if last is not None and not proto.seq_is_newer(last, entry.seq):
+            out.append(entry.seq)
+            continue
+        last = entry.seq
+    return out

@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 from types import SimpleNamespace
 from typing import Any
 
-from slipctl.hw.corruption import find_corrupt_applied
+from slipctl.hw.corruption import find_corrupt_applied, find_out_of_order_applied
 from slipctl.hw.rtprio import set_realtime_priority
 from slipctl.hw.runner import Runner, RunnerConfig
 from slipctl.hw.telemetry import TelemetryWriter
@@ -176,6 +176,7 @@ def run_hil(opts: HilOptions) -> dict:
         {
             "corrupt_commands_applied": len(corrupt),
             "corrupt_examples": [asdict(m) for m in mismatches[:5]],
+            "stale_commands_applied": len(find_out_of_order_applied(board["applied"])),
             "max_ms_to_comm_lost": board["board"]["max_ms_to_comm_lost"],
             "comm_lost_latches": board["board"]["comm_lost_latches"],
             "board": {k: v for k, v in board["board"].items() if k != "ms_to_comm_lost"},
