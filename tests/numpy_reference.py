@@ -52,6 +52,7 @@ def slip_coefficients(
     tau: np.ndarray,
     active_min: float = 1e-3,
     c_floor: float = 0.0,
+    deadband: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Eq. (3)–(7) in the drive-direction reading of docs/control-law.md."""
     omega_ref = np.asarray(omega_ref, dtype=float)
@@ -69,7 +70,7 @@ def slip_coefficients(
     m = np.where(active, d * tau, 0.0)
     o_bar = (o.sum() - o) / (n_a - 1)
     m_bar = (m.sum() - m) / (n_a - 1)
-    slipping = active & (o > o_bar) & (m < m_bar)
+    slipping = active & (o > o_bar + deadband * np.abs(omega_ref)) & (m < m_bar)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.clip(m / m_bar, c_floor, 1.0)
     c_i = np.where(slipping & (m_bar > 0.0), ratio, 1.0)
@@ -123,7 +124,12 @@ class NumpyController:
         self.integral = np.clip(np.where(winding, self.integral, cand), -self.limit, self.limit)
         tau = np.clip(p + self.integral + self.derivative, -self.limit, self.limit)
         _, _, c = slip_coefficients(
-            ref, omega, tau, float(cfg["active_min_rad_s"]), float(cfg["c_floor"])
+            ref,
+            omega,
+            tau,
+            float(cfg["active_min_rad_s"]),
+            float(cfg["c_floor"]),
+            float(cfg["overspeed_deadband"]),
         )
         if cfg["slip_mode"] == "standard":
             c = 1.0

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from numpy_reference import NumpyController
 from numpy_reference import jacobian as np_jacobian
@@ -59,6 +59,25 @@ def test_slip_coefficients_one_slip_by_hand():
     assert c == pytest.approx(0.5)
 
 
+def knife_edge(r: np.ndarray, w: np.ndarray, t: np.ndarray) -> bool:
+    """Whether f32 and f64 may legitimately disagree: a comparison of eq. (4)/(5)
+    or the sign of m̄ within rounding of its operands (the leave-one-out means
+    are total minus self, which cancels)."""
+    active = (np.abs(r) >= 1e-3) & (r != 0)
+    n_a = int(active.sum())
+    if n_a < 2:
+        return False
+    d = np.sign(r)
+    o = np.where(active, d * (w - r), 0.0)
+    m = np.where(active, d * t, 0.0)
+    o_bar = (o.sum() - o) / (n_a - 1)
+    m_bar = (m.sum() - m) / (n_a - 1)
+    eps_o = 1e-5 * (1.0 + np.abs(o).sum())
+    eps_m = 1e-5 * (1.0 + np.abs(m).sum())
+    near = (np.abs(o - o_bar) < eps_o) | (np.abs(m - m_bar) < eps_m) | (np.abs(m_bar) < eps_m)
+    return bool(np.any(active & near))
+
+
 @settings(max_examples=300)
 @given(
     st.integers(1, 16).flatmap(
@@ -70,13 +89,12 @@ def test_slip_coefficients_one_slip_by_hand():
 )
 def test_slip_coefficients_match_numpy(arrays, c_floor):
     r, w, t = (np.array(a, dtype=np.float32).astype(float) for a in arrays)
+    assume(not knife_edge(r, w, t))
     got = slipctl.slip_coefficients(r, w, t, c_floor=c_floor)
     want = np_slip(r, w, t, c_floor=float(np.float32(c_floor)))
-    # Floating-point ties (o_i == ō_i) can fall either way between f32 and f64;
-    # compare only where the conditions are not on a knife edge.
-    if np.array_equal(got[0], want[0]):
-        np.testing.assert_allclose(got[1], want[1], rtol=1e-4, atol=1e-5)
-        assert got[2] == pytest.approx(want[2], rel=1e-4, abs=1e-5)
+    np.testing.assert_array_equal(got[0], want[0])
+    np.testing.assert_allclose(got[1], want[1], rtol=1e-4, atol=1e-5)
+    assert got[2] == pytest.approx(want[2], rel=1e-4, abs=1e-5)
 
 
 @pytest.mark.parametrize("n", [0, 17])
@@ -105,7 +123,7 @@ def lagging_inputs() -> np.ndarray:
 
 def test_controller_step_by_hand():
     # kp = 1, ki = 0: τ = error; wheel 4 lags least → c = 0.5 (control-law.md).
-    ctl = slipctl.Controller(slipctl.ControllerConfig(ki=0.0))
+    ctl = slipctl.Controller(slipctl.ControllerConfig(kp=1.0, ki=0.0))
     res = ctl.step(lagging_inputs(), 0.25)
     np.testing.assert_allclose(res.omega_ref_rad_s, V * DIR, rtol=1e-6)
     assert res.c == pytest.approx(0.5)

@@ -54,6 +54,7 @@ fn bench_estimator(c: &mut Criterion) {
     let params = SlipParams {
         active_min_rad_s: 1e-3,
         c_floor: 0.0,
+        overspeed_deadband: 0.0,
     };
     let omega_ref = DIR.map(|d| d * 3.79);
     let mut omega = DIR.map(|d| d * 3.6);

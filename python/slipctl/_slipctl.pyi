@@ -39,6 +39,7 @@ class ControllerConfig:
     tracking_time_s: float  # back-calculation time constant when integrator_sees_c [s]
     active_min_rad_s: float  # a wheel is compared when |ω_ref| ≥ this [rad/s]
     c_floor: float  # lower bound of every c_i
+    overspeed_deadband: float  # condition 1 needs o_i − ō_i > this · |ω_ref,i|
     cos_floor: float  # floor of the Jacobian's denominators
     integrator_sees_c: bool
     slip_mode: str  # "proposed" | "standard"

@@ -80,10 +80,12 @@ impl ControllerConfig<7> {
             r2_m: 0.22,
             layout: PAPER_LAYOUT,
             pid: PidGains {
-                // Chosen for the standard controller on flat ground by the
-                // simulator's documented criterion (docs/simulator.md).
-                kp: 1.0,
-                ki: 10.0,
+                // Chosen once, for the standard controller on flat ground, by
+                // `slipctl sim --tune` (python/slipctl/sim/tuning.py): the fastest
+                // 2 % settling of a 0.25 m/s speed step with at most 5 % overshoot
+                // (1.6 % overshoot, 84 ms settling). Every variant shares them.
+                kp: 4.0,
+                ki: 20.0,
                 kd: 0.0,
                 d_filter_s: 0.005,
                 // Not in the paper. 3 N·m at the wheel is about 2.5× the static
@@ -103,6 +105,11 @@ impl ControllerConfig<7> {
                 active_min_rad_s: 0.05,
                 // The paper scales by c with no floor.
                 c_floor: 0.0,
+                // Not in the paper. 5 % of the reference: a wheel must slip five
+                // points more than the others before it counts. Without it the
+                // simulated vehicle on flat ground, where nothing slips, had c
+                // chattering between 0 and 1 on 1e-3 rad/s differences.
+                overspeed_deadband: 0.05,
             },
             // cos 84.3°: past that the vehicle is folded beyond any step it can climb.
             cos_floor: 0.1,
@@ -174,6 +181,12 @@ impl<const N: usize> ControllerConfig<N> {
         check("c_floor", self.slip.c_floor, "in [0, 1]", |v| {
             (0.0..=1.0).contains(&v)
         })?;
+        check(
+            "overspeed_deadband",
+            self.slip.overspeed_deadband,
+            "finite and >= 0",
+            |v| v >= 0.0,
+        )?;
         check("cos_floor", self.cos_floor, "in (0, 1]", |v| {
             v > 0.0 && v <= 1.0
         })?;

@@ -27,6 +27,12 @@ pub struct SlipParams {
     pub active_min_rad_s: f32,
     /// Lower bound of every c_i, in [0, 1]. 0 follows the paper (no floor).
     pub c_floor: f32,
+    /// Dead band of condition 1, as a fraction of |ω_ref,i|: a wheel counts as
+    /// faster than the others only when o_i − ō_i > `overspeed_deadband`·|ω_ref,i|.
+    /// 0 is the paper's strict comparison, which flags differences of a
+    /// thousandth of a rad/s on flat ground and makes c chatter between 0 and 1
+    /// (docs/control-law.md).
+    pub overspeed_deadband: f32,
 }
 
 /// What one estimation found, beside the per-wheel slices it filled.
@@ -113,7 +119,8 @@ pub fn estimate_fixed<const N: usize>(
         }
         let o_bar = (sum_o - over[i]) * inv_others;
         let m_bar = (sum_m - drive[i]) * inv_others;
-        if over[i] > o_bar && drive[i] < m_bar {
+        let margin = params.overspeed_deadband * omega_ref[i].abs();
+        if over[i] > o_bar + margin && drive[i] < m_bar {
             out.slipping[i] = true;
             out.summary.status.insert(Status::SLIP_DETECTED);
             if m_bar > 0.0 {

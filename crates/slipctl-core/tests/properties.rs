@@ -7,6 +7,7 @@ use slipctl_core::{BodyConfiguration, BodyTwist, ControllerConfig, Inputs, SlipM
 const PARAMS: SlipParams = SlipParams {
     active_min_rad_s: 1e-3,
     c_floor: 0.0,
+    overspeed_deadband: 0.0,
 };
 
 fn inputs() -> impl Strategy<Value = Inputs<7>> {

@@ -4,7 +4,7 @@
 //! mirror-mounted, so forward is negative for them), 2 and 6 are lateral and
 //! inactive. Reference speed v = 4 rad/s.
 
-use slipctl_core::slip::{estimate, SlipParams};
+use slipctl_core::slip::{estimate, estimate_fixed, SlipParams};
 use slipctl_core::{SlipError, Status};
 
 const V: f32 = 4.0;
@@ -14,6 +14,7 @@ const DIR: [f32; 7] = [1.0, 0.0, -1.0, 1.0, 1.0, 0.0, -1.0];
 const PARAMS: SlipParams = SlipParams {
     active_min_rad_s: 1e-3,
     c_floor: 0.0,
+    overspeed_deadband: 0.0,
 };
 
 struct Result7 {
@@ -212,6 +213,7 @@ fn c_floor_bounds_c() {
     let params = SlipParams {
         active_min_rad_s: 1e-3,
         c_floor: 0.3,
+        overspeed_deadband: 0.0,
     };
     let s = estimate(&r, &w, &t, &params, &mut active, &mut slipping, &mut c_i).unwrap();
     assert_eq!(s.c, 0.3);
@@ -249,4 +251,46 @@ fn bad_slices_are_refused_naming_the_argument() {
             index: 1
         })
     );
+}
+
+#[test]
+fn deadband_ignores_small_overspeed() {
+    // Dead band 0.05 at |ω_ref| = 4 rad/s is 0.2 rad/s. Wheel 4 ahead of the
+    // others' mean (0) by 0.1 → not flagged; by 0.3 → flagged, c4 = 0.5.
+    let params = SlipParams {
+        overspeed_deadband: 0.05,
+        ..PARAMS
+    };
+    for (over, expect) in [(0.1, false), (0.3, true)] {
+        let (r, w, t) = wheels(
+            [0.0, 0.0, 0.0, over, 0.0, 0.0, 0.0],
+            [1.0, 0.0, 1.0, 0.5, 1.0, 0.0, 1.0],
+            true,
+        );
+        let mut a = [false; 7];
+        let mut s = [false; 7];
+        let mut c = [0.0; 7];
+        let sum = estimate(&r, &w, &t, &params, &mut a, &mut s, &mut c).unwrap();
+        assert_eq!(s[3], expect, "over-speed {over}");
+        assert_eq!(sum.c, if expect { 0.5 } else { 1.0 });
+    }
+}
+
+#[test]
+fn default_deadband_stops_the_flat_ground_chatter() {
+    // One tick of the simulated vehicle on flat ground (docs/simulator.md), where
+    // nothing slips: speed errors of 3e-4..7e-4 rad/s, and the redundant PIDs
+    // pulling against each other (front +0.118, middle −0.173 N·m). The strict
+    // comparison flags the middle wheel with m4 < 0, so c4 hits the floor and
+    // every torque goes to 0 for that tick; the default dead band does not.
+    let r = [3.788, 0.0, -3.788, 3.788, 3.788, 0.0, -3.788];
+    let err = [-7e-4, 0.0, 7e-4, 3e-4, 3e-4, 0.0, -3e-4];
+    let w: [f32; 7] = core::array::from_fn(|i| r[i] + err[i]);
+    let t = [0.118, 0.0, -0.118, -0.173, -0.031, 0.0, 0.031];
+    let strict = estimate_fixed(&r, &w, &t, &PARAMS);
+    assert!(strict.slipping[3]);
+    assert_eq!(strict.summary.c, 0.0);
+    let default = estimate_fixed(&r, &w, &t, &slipctl_core::ControllerConfig::paper().slip);
+    assert_eq!(default.slipping, [false; 7]);
+    assert_eq!(default.summary.c, 1.0);
 }

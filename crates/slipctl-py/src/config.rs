@@ -17,7 +17,7 @@ pub type Config7 = ControllerConfig<7>;
 /// The numeric fields: (key, getter, setter).
 type F32Field = (&'static str, fn(&Config7) -> f32, fn(&mut Config7, f32));
 
-const F32_FIELDS: [F32Field; 14] = [
+const F32_FIELDS: [F32Field; 15] = [
     ("period_s", |c| c.period_s, |c, v| c.period_s = v),
     (
         "wheel_radius_m",
@@ -51,6 +51,11 @@ const F32_FIELDS: [F32Field; 14] = [
         |c, v| c.slip.active_min_rad_s = v,
     ),
     ("c_floor", |c| c.slip.c_floor, |c, v| c.slip.c_floor = v),
+    (
+        "overspeed_deadband",
+        |c| c.slip.overspeed_deadband,
+        |c, v| c.slip.overspeed_deadband = v,
+    ),
     ("cos_floor", |c| c.cos_floor, |c, v| c.cos_floor = v),
 ];
 

@@ -75,9 +75,11 @@ pub fn slip_coefficients<'py>(
     let mut active = [false; MAX_WHEELS];
     let mut slipping = [false; MAX_WHEELS];
     let mut c_i = [0.0f32; MAX_WHEELS];
+    // The pure function is the note's law exactly: no dead band.
     let params = SlipParams {
         active_min_rad_s: active_min,
         c_floor,
+        overspeed_deadband: 0.0,
     };
     let summary = estimate(
         &r[..n],

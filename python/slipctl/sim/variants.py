@@ -13,10 +13,20 @@ from typing import Any
 
 from slipctl.sim.params import VehicleParams, WorldParams
 
+
+
+def _core_gains() -> dict[str, float]:
+    import slipctl
+
+    defaults = slipctl.ControllerConfig()
+    return {k: float(getattr(defaults, k)) for k in ("kp", "ki", "kd")}
+
+
 # Chosen by `slipctl sim --tune` (slipctl.sim.tuning): the fastest 2 % settling
 # of a 0.25 m/s speed step on flat ground with at most 5 % overshoot (kp 4,
-# ki 20: 1.6 % overshoot, 84 ms settling). The core's defaults should match.
-STANDARD_GAINS: dict[str, float] = {"kp": 4.0, "ki": 20.0, "kd": 0.0}
+# ki 20: 1.6 % overshoot, 84 ms settling), and stored as the core's defaults
+# (`ControllerConfig::paper()`), the one source of them.
+STANDARD_GAINS: dict[str, float] = _core_gains()
 
 # name → (kinematics_mode, slip_mode, integrator_sees_c, what it is)
 VARIANTS: dict[str, tuple[str, str, bool, str]] = {
