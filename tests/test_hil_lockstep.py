@@ -99,9 +99,9 @@ def test_lockstep_hil_equals_direct_controller_steps(hil_run):
     omega_ref, tau_ref = direct_loop(n, quantise=True)
     np.testing.assert_allclose(omega_hil, omega_ref, rtol=0, atol=proto.OMEGA_LSB_RAD_S / 2)
     np.testing.assert_allclose(tau_hil, tau_ref, rtol=0, atol=proto.TAU_LSB_NM / 2)
-    # The low-grip wheel really over-sped, so the comparison covered the slip scheme.
-    overspeed = omega_hil[:, GRIP_LOSS_WHEEL] - VX_M_S / 0.066
-    assert np.max(overspeed) > 0.3
+    # The low-grip wheel really moved unlike the others, so the comparison covered the slip
+    # scheme rather than seven identical wheels.
+    assert np.max(np.abs(omega_hil[:, GRIP_LOSS_WHEEL] - omega_hil[:, 0])) > 0.3
 
 
 def test_lockstep_hil_is_within_quantisation_of_the_unquantised_loop(hil_run):
@@ -109,11 +109,14 @@ def test_lockstep_hil_is_within_quantisation_of_the_unquantised_loop(hil_run):
     omega_ref, tau_ref = direct_loop(len(tau_hil), quantise=False)
     # The 0.01 rad/s speed steps shift the trajectory a little ...
     assert np.max(np.abs(omega_hil - omega_ref)) < 0.05 * VX_M_S / 0.066
-    # ... and the torques by a few LSB, except at the few steps where the slip decision
-    # (a comparison, so a discontinuity) flips one period earlier or later.
+    # ... and the torques by about what one speed LSB makes through the proportional gain,
+    # except at the few steps where the slip decision (a comparison, so a discontinuity)
+    # flips one period earlier or later.
+    kp = slipctl.ControllerConfig().kp
+    tau_per_lsb = kp * proto.OMEGA_LSB_RAD_S + proto.TAU_LSB_NM
     per_step = np.max(np.abs(tau_hil - tau_ref), axis=1)
-    assert np.median(per_step) < 0.01
-    assert np.mean(per_step > 0.05) < 0.02
+    assert np.median(per_step) < tau_per_lsb
+    assert np.mean(per_step > 5 * tau_per_lsb) < 0.02
 
 
 def test_every_state_the_host_used_is_one_the_board_sent(hil_run, tmp_path):

@@ -245,13 +245,22 @@ def test_seq_gap_of_5_lost_frames_makes_safe(raw):
     assert runner.stats.safe_events[-1]["bad_frames"] == proto.HOST_SAFE_AFTER
 
 
-def test_board_reboot_is_detected_by_just_reset(raw):
+def test_board_reboot_is_taken_after_5_stale_frames(raw):
     board, runner = raw
     bring_to_run(board, runner)
-    board.seq = 0
-    board.send(board.state(status=proto.STATUS_JUST_RESET))
+    board.seq = -1  # rebooted: its sequence restarts at 0
+    reboot = [board.state(status=proto.STATUS_JUST_RESET) for _ in range(proto.SEQ_RESYNC_AFTER)]
+    board.send(*reboot[:-1])
+    time.sleep(0.002)
     runner.cycle()
-    assert runner.stats.board_resets_seen == 1 and runner.mode == Mode.SAFE
+    assert runner.stats.stale_states == proto.SEQ_RESYNC_AFTER - 1
+    assert runner.stats.board_resets_seen == 0 and runner.stats.control_steps > 0
+    steps = runner.stats.control_steps
+    board.send(reboot[-1])
+    runner.cycle()
+    assert runner.stats.board_resets_seen == 1
+    assert runner.mode == Mode.SAFE  # a rebooted board is not armed
+    assert runner.stats.control_steps == steps
 
 
 def test_transport_reports_a_missing_port_by_name(tmp_path):

@@ -288,7 +288,6 @@ class Runner:
         self._state_seq = proto.SeqTracker()
         self._in_sequence = False
         self._last_gap = 0
-        self._prev_just_reset = False
         self._t_good = time.perf_counter()
         self._errors_since_good = 0
         self._timeouts_since_good = 0
@@ -352,6 +351,8 @@ class Runner:
             if errors:
                 self._errors_since_good += errors
                 return "bad", None, t_arrival
+            if frames and self.config.lockstep:
+                return "bad", None, t_arrival  # only stale ones: the board's answer was old
             if remaining <= 0:
                 return "timeout", None, t_arrival
 
@@ -365,21 +366,18 @@ class Runner:
         return crc + framing
 
     def _accept_seq(self, frame: Any) -> bool:
-        """Newer than every state used so far, or the first of a board that just rebooted."""
-        just_reset = bool(frame.status & proto.STATUS_JUST_RESET)
-        if just_reset and not self._prev_just_reset and self._state_seq.last is not None:
-            # JUST_RESET newly set: the board rebooted and its sequence restarted.
-            self.stats.board_resets_seen += 1
-            self._state_seq.reset()
+        """Newer than every state used so far (``proto.SeqTracker``'s rule, which also takes a
+        rebooted board's restarted sequence after SEQ_RESYNC_AFTER stale frames in a row)."""
         kind, n = self._state_seq.observe(frame.seq)
         if kind == "stale":
             return False
+        if kind == "resync":
+            self.stats.board_resets_seen += 1
         self._last_gap = n if kind == "gap" else 0
         if kind == "gap":
             self.stats.seq_gaps += n
         # Good frames count towards re-arming only while they come in sequence.
         self._in_sequence = kind == "next"
-        self._prev_just_reset = just_reset
         return True
 
     # ------------------------------------------------------------------ state handling
