@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from firmware_sim import Board, BoardParams, WheelPlant
 from slipctl import proto
@@ -191,3 +193,14 @@ def test_board_time_advances_one_ms_per_tick():
     board, _ = new_board()
     times = [board.tick().board_time_us for _ in range(5)]
     assert np.all(np.diff(times) == 1000)
+
+
+@settings(max_examples=200, deadline=None)
+@given(noise=st.binary(max_size=400), split=st.integers(1, 64))
+def test_random_bytes_never_crash_nor_arm_nor_move(noise, split):
+    board, _ = new_board()
+    for i in range(0, len(noise), split):
+        board.receive_bytes(noise[i : i + split])
+        board.tick()
+    assert not board.armed and len(board.applied) == 0
+    assert np.all(board.sensors.tau_nm == 0.0)

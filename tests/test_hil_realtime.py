@@ -27,3 +27,11 @@ def test_ten_seconds_real_time(faults):
     if faults:
         injected = summary["faults_injected"]
         assert injected["to_board"]["drop"] > 0 and injected["to_host"]["drop"] > 0
+
+
+def test_one_second_real_time_with_subprocess_boards():
+    summary = run_hil(HilOptions(seconds=1.0, print_every_s=None))
+    assert summary["firmware"] == "subprocess" and summary["stop_reason"] == "duration"
+    assert summary["corrupt_commands_applied"] == summary["stale_commands_applied"] == 0
+    assert summary["control_steps"] > 500  # armed within the first half second
+    assert not summary["board_last_command_enabled"] and not summary["board_armed_at_exit"]

@@ -7,6 +7,8 @@ import time
 import tty
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import slipctl
 from slipctl import proto
@@ -254,13 +256,28 @@ def test_board_reboot_is_taken_after_5_stale_frames(raw):
     time.sleep(0.002)
     runner.cycle()
     assert runner.stats.stale_states == proto.SEQ_RESYNC_AFTER - 1
-    assert runner.stats.board_resets_seen == 0 and runner.stats.control_steps > 0
+    assert runner.stats.board_resets_seen == 0 and runner.mode == Mode.RUN
     steps = runner.stats.control_steps
     board.send(reboot[-1])
     runner.cycle()
     assert runner.stats.board_resets_seen == 1
     assert runner.mode == Mode.SAFE  # a rebooted board is not armed
     assert runner.stats.control_steps == steps
+
+
+@settings(
+    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(noise=st.binary(min_size=1, max_size=300))
+def test_random_bytes_never_crash_and_never_enable(raw, noise):
+    board, runner = raw
+    if not runner.transport.is_open:
+        runner.cycle()
+    steps = runner.stats.control_steps
+    board.send(noise)
+    runner.cycle()
+    assert runner.mode == Mode.SAFE and runner.stats.control_steps == steps
+    assert all(not c.flags & proto.CMD_ENABLE for c in board.commands())
 
 
 def test_transport_reports_a_missing_port_by_name(tmp_path):
