@@ -1,18 +1,18 @@
 """The controllers compared on the simulated plant, and the one set of PID gains they share.
 
 Every variant is the Rust core (``slipctl.Controller``) with a different
-``kinematics_mode`` / ``slip_mode`` / ``integrator_sees_c``; the simulator never
-computes a control law itself. The gains were chosen once, for the standard
-controller on flat ground (``slipctl.sim.tuning``, criterion there), and are
-used unchanged by every variant on every obstacle.
+``kinematics_mode`` / ``slip_mode`` / ``integrator_sees_c`` / ``overspeed_deadband``;
+the simulator never computes a control law itself. The gains were chosen once,
+for the standard controller on flat ground (``slipctl.sim.tuning``, criterion
+there), and are used unchanged by every variant on every obstacle.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 from slipctl.sim.params import VehicleParams, WorldParams
-
 
 
 def _core_gains() -> dict[str, float]:
@@ -28,22 +28,45 @@ def _core_gains() -> dict[str, float]:
 # (`ControllerConfig::paper()`), the one source of them.
 STANDARD_GAINS: dict[str, float] = _core_gains()
 
-# name → (kinematics_mode, slip_mode, integrator_sees_c, what it is)
-VARIANTS: dict[str, tuple[str, str, bool, str]] = {
-    "standard": ("fixed", "standard", False, "PID on fixed kinematics (the paper's baseline)"),
-    "jacobian": ("body", "standard", False, "eq. (1)-(2) body Jacobian only"),
-    "slip": ("fixed", "proposed", False, "slip estimation (3)-(7) only"),
-    "proposed": ("body", "proposed", False, "Jacobian + slip estimation (the paper's scheme)"),
-    "proposed_isc": (
+
+@dataclass(frozen=True)
+class Variant:
+    """One controller: the core's mode switches, and what it is.
+
+    ``overspeed_deadband`` None keeps the core's default (5 % of |ω_ref|);
+    0.0 is the paper's strict comparison in condition 1 (eq. (4)).
+    """
+
+    kinematics_mode: str
+    slip_mode: str
+    integrator_sees_c: bool
+    description: str
+    overspeed_deadband: float | None = None
+
+
+VARIANTS: dict[str, Variant] = {
+    "standard": Variant(
+        "fixed", "standard", False, "PID on fixed kinematics (the paper's baseline)"
+    ),
+    "jacobian": Variant("body", "standard", False, "eq. (1)-(2) body Jacobian only"),
+    "slip": Variant("fixed", "proposed", False, "slip estimation (3)-(7) only"),
+    "proposed": Variant(
+        "body", "proposed", False, "Jacobian + slip estimation (the paper's scheme)"
+    ),
+    "proposed_isc": Variant(
+        "body", "proposed", True, "proposed, integrator told about c (integrator_sees_c)"
+    ),
+    "proposed_strict": Variant(
         "body",
         "proposed",
-        True,
-        "proposed, integrator told about c (integrator_sees_c)",
+        False,
+        "proposed with the paper's strict over-speed comparison (overspeed_deadband 0)",
+        overspeed_deadband=0.0,
     ),
 }
 
 # The Table II comparison and the sweeps use these.
-COMPARED = ("standard", "jacobian", "slip", "proposed", "proposed_isc")
+COMPARED = ("standard", "jacobian", "slip", "proposed", "proposed_isc", "proposed_strict")
 
 
 def controller_kwargs(
@@ -55,16 +78,18 @@ def controller_kwargs(
     """``ControllerConfig`` keyword arguments for a variant on this vehicle."""
     vehicle = vehicle or VehicleParams()
     world = world or WorldParams()
-    kinematics, slip, integrator_sees_c, _ = VARIANTS[name]
+    variant = VARIANTS[name]
     kwargs: dict[str, Any] = {
         "period_s": world.control_period_s,
         "wheel_radius_m": vehicle.wheel_radius_m,
         "gear_ratio": vehicle.motor.gear_ratio,
         "tau_limit_nm": vehicle.motor.stall_torque_nm,
-        "kinematics_mode": kinematics,
-        "slip_mode": slip,
-        "integrator_sees_c": integrator_sees_c,
+        "kinematics_mode": variant.kinematics_mode,
+        "slip_mode": variant.slip_mode,
+        "integrator_sees_c": variant.integrator_sees_c,
     }
+    if variant.overspeed_deadband is not None:
+        kwargs["overspeed_deadband"] = variant.overspeed_deadband
     kwargs.update(gains if gains is not None else STANDARD_GAINS)
     return kwargs
 
