@@ -132,6 +132,18 @@ def cmd_sim(args: argparse.Namespace) -> int:
         )
     mean_c = m["mean_c"] if m["mean_c"] is not None else float("nan")
     print(f"  energy {m['energy_j']:.1f} J, mean c over the window {mean_c:.3f}")
+    if args.power_balance:
+        from slipctl.sim.metrics import AXLE_NAMES, power_balance
+
+        print("  power balance over the power ratio's samples [J]:")
+        print("    F_t·v = τ·ω_rel + τ·ω_body − Δ(½Iω²) − slip loss")
+        for i, name in enumerate(AXLE_NAMES):
+            b = power_balance(rec, i)
+            print(
+                f"  {name:6}: {b.traction_j:7.3f} = {b.motor_j:7.3f} {b.body_pitch_j:+7.3f}"
+                f" {-b.wheel_kinetic_j:+7.3f} {-b.slip_loss_j:+7.3f}"
+                f"   (residual {b.residual_j:+.4f})"
+            )
     if args.mcap:
         from slipctl.sim.telemetry import write_mcap
 
@@ -302,6 +314,11 @@ def register(subparsers: Any) -> None:
     )
     sim.add_argument("--seed", type=int, default=0)
     sim.add_argument("--tune", action="store_true", help="run the flat-ground gain selection")
+    sim.add_argument(
+        "--power-balance",
+        action="store_true",
+        help="print each wheel's energy balance behind its power ratio",
+    )
     sim.add_argument("--mcap", help="write telemetry as MCAP")
     sim.add_argument("--csv", help="write telemetry as CSV")
     sim.add_argument("--gif", help="write an animated GIF")

@@ -23,6 +23,18 @@ and its rim speed |r·ω| > ``RIM_SPEED_MIN_M_S`` (eq. (8) divides by r·ω).
 * torque: mean over the window of Σ|τ| over the seven wheels, for the PID
   output before the c scaling and for what was sent, to see how much of the
   scaling the integrators win back.
+
+Why the power ratio can pass 100 % (``power_balance``): for one axle, with
+ω_abs its spin in the world, ω_body = ω_abs − ω_rel the pitch rate of the body
+carrying its motor (both forward positive) and I its moment, the wheel's
+equation I·dω_abs/dt = τ − F_t·r gives, exactly,
+
+    F_t·v = τ·ω_rel + τ·ω_body − d(½·I·ω_abs²)/dt − F_t·(r·ω_abs − v).
+
+The motor's output is τ·ω_rel (the encoder's speed), but the wheel receives
+τ·ω_abs: while the body pitches in the wheel's rolling sense (nose-down,
+ω_body > 0) the reaction torque on the stator hands body energy to the wheel.
+That term, not the window or the wheel's kinetic energy, is the excess.
 """
 
 from __future__ import annotations
@@ -112,6 +124,59 @@ def wheel_metrics(rec: Record, axle: int, window: np.ndarray) -> WheelMetrics:
         force_ratio=_ratio(float((ft * r)[driving].sum()), float(tau[driving].sum())),
         traction_used=float((ft[counted] / (mu_s * normal[counted])).mean()),
         samples=int(counted.sum()),
+    )
+
+
+@dataclass
+class PowerBalance:
+    """The terms of the one-axle energy balance over a mask of ticks [J]."""
+
+    motor_j: float  # ∫τ·ω_rel dt, the motor's output (the power ratio's denominator)
+    traction_j: float  # ∫F_t·v dt, the power ratio's numerator
+    body_pitch_j: float  # ∫τ·ω_body dt, through the stator's reaction torque
+    wheel_kinetic_j: float  # Σ Δ(½·I·ω_abs²) over the ticks
+    slip_loss_j: float  # ∫F_t·(r·ω_abs − v) dt, friction work at the contact
+
+    @property
+    def residual_j(self) -> float:
+        """traction − (motor + body pitch − wheel kinetic − slip loss); ≈ 0."""
+        return self.traction_j - (
+            self.motor_j + self.body_pitch_j - self.wheel_kinetic_j - self.slip_loss_j
+        )
+
+
+def axle_moment_kg_m2(rec: Record, axle: int) -> float:
+    """Moment of one axle's wheels, reflected rotor inertia included."""
+    v = rec.vehicle
+    wheels = (v.wheels_front, v.wheels_middle, v.wheels_rear)[axle]
+    return wheels * (v.wheel_inertia_kg_m2 + v.motor.reflected_inertia_kg_m2)
+
+
+def power_balance(rec: Record, axle: int, mask: np.ndarray | None = None) -> PowerBalance:
+    """The balance over the ticks the power ratio counts (or over ``mask``)."""
+    r = rec.vehicle.wheel_radius_m
+    dt = rec.world.control_period_s
+    omega_abs = rec.omega_abs_rad_s[:, axle]
+    omega_rel = rec.omega_rel_rad_s[:, axle]
+    tau = rec.tau_axle_nm[:, axle]
+    ft = rec.tangential_n[:, axle]
+    v = rec.hub_speed_m_s[:, axle]
+    if mask is None:
+        window = climb_window(rec)
+        counted = (
+            window
+            & (rec.normal_n[:, axle] > CONTACT_MIN_N)
+            & (np.abs(r * omega_abs) > RIM_SPEED_MIN_M_S)
+        )
+        mask = counted & (tau * omega_rel > 0.0)
+    kinetic = 0.5 * axle_moment_kg_m2(rec, axle) * omega_abs**2
+    d_kinetic = np.diff(kinetic, prepend=kinetic[0])
+    return PowerBalance(
+        motor_j=float((tau * omega_rel)[mask].sum() * dt),
+        traction_j=float((ft * v)[mask].sum() * dt),
+        body_pitch_j=float((tau * (omega_abs - omega_rel))[mask].sum() * dt),
+        wheel_kinetic_j=float(d_kinetic[mask].sum()),
+        slip_loss_j=float((ft * (r * omega_abs - v))[mask].sum() * dt),
     )
 
 
