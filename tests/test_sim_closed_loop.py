@@ -5,7 +5,7 @@ import pytest
 
 from slipctl.sim.closed_loop import run
 from slipctl.sim.experiments import quasi_static_step_limit_m
-from slipctl.sim.metrics import run_metrics
+from slipctl.sim.metrics import AXLE_NAMES, power_balance, run_metrics
 from slipctl.sim.params import SensorParams
 from slipctl.sim.terrain import FLAT, Obstacle
 
@@ -34,7 +34,7 @@ def test_flat_ground_tracks_the_running_speed_without_slip():
 
 def test_proposed_slips_less_than_standard_on_a_short_climb():
     # 0.1 m over a 20° ramp: both climb; the standard PID on fixed kinematics
-    # slips more on the front and rear wheels (measured 1.8 % vs 0.9 %).
+    # slips more on the front and rear wheels (measured 1.8 % vs 0.7 %).
     ob = Obstacle.ramp_angle(0.1, 20.0)
     std = run_metrics(run("standard", ob))
     prop = run_metrics(run("proposed", ob))
@@ -50,3 +50,34 @@ def test_step_above_the_quasi_static_bound_is_not_climbed():
     bound = quasi_static_step_limit_m(0.4)["vehicle"]
     m = run_metrics(run("proposed", Obstacle.step(bound + 0.015)))
     assert not m.success
+
+
+def test_dead_band_keeps_the_estimator_quiet_on_flat_ground():
+    # Nothing slips on flat ground. The core's over-speed dead band (5 % of
+    # |ω_ref|) keeps c at 1; the paper's strict comparison (proposed_strict)
+    # flags 1e-3 rad/s differences and c chatters (measured mean 0.50).
+    quiet = run_metrics(run("proposed", FLAT, duration_s=2.0))
+    strict = run_metrics(run("proposed_strict", FLAT, duration_s=2.0))
+    assert abs(quiet.slip_ratio_avg) < 1e-3 and abs(strict.slip_ratio_avg) < 1e-3
+    assert quiet.mean_c > 0.999
+    assert strict.mean_c < 0.8
+
+
+def test_power_ratio_above_one_is_the_motor_reaction_on_a_pitching_body():
+    # Literal slope, standard PID: the front wheel's power ratio reads above
+    # 100 % (measured 100.5 %). The balance F_t·v = τ·ω_rel + τ·ω_body −
+    # Δ(½Iω²) − slip loss must close, and the excess must be the body-pitch
+    # term: against what the wheel itself receives (τ·ω_abs) no wheel
+    # delivers more than it gets.
+    rec = run("standard", Obstacle.ramp(0.1, 1.0))
+    m = run_metrics(rec)
+    assert m.wheels["front"].power_ratio > 1.0
+    for i, name in enumerate(AXLE_NAMES):
+        b = power_balance(rec, i)
+        assert b.traction_j / b.motor_j == pytest.approx(m.wheels[name].power_ratio, rel=1e-9)
+        assert abs(b.residual_j) < 1e-3 * b.motor_j
+        assert b.slip_loss_j >= -1e-4 * b.motor_j  # friction only dissipates
+        assert abs(b.wheel_kinetic_j) < 0.01 * b.motor_j
+        assert b.traction_j <= b.motor_j + b.body_pitch_j
+    front = power_balance(rec, 0)
+    assert front.body_pitch_j > front.traction_j - front.motor_j > 0.0
