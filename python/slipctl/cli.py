@@ -1,6 +1,7 @@
 """The ``slipctl`` command line: one entry point, one sub-command per job.
 
 Each tool registers its own sub-commands, so this file only dispatches:
+``slipctl.config_cli`` owns ``config``;
 ``slipctl.sim.cli`` owns ``sim``, ``compare`` and ``sweep``; ``slipctl.hw.cli``
 owns ``run`` and ``hil``.
 """
@@ -13,7 +14,7 @@ import sys
 
 # Modules that add sub-commands: each has ``register(subparsers) -> None`` and
 # sets ``func`` on its parsers (``func(args) -> int``).
-_COMMAND_MODULES = ("slipctl.sim.cli", "slipctl.hw.cli")
+_COMMAND_MODULES = ("slipctl.config_cli", "slipctl.sim.cli", "slipctl.hw.cli")
 
 
 def build_parser() -> argparse.ArgumentParser:
