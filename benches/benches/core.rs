@@ -6,31 +6,12 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use slipctl_benches::{varying_inputs, DIR};
 use slipctl_core::slip::{estimate, estimate_fixed, SlipParams};
-use slipctl_core::{BodyConfiguration, BodyTwist, ControllerConfig, Inputs};
-
-const DIR: [f32; 7] = [1.0, 0.0, -1.0, 1.0, 1.0, 0.0, -1.0];
-
-fn inputs(k: u32) -> Inputs<7> {
-    let phase = (k % 1000) as f32 * 1e-3;
-    let mut omega = DIR.map(|d| d * 3.6);
-    omega[3] = 3.6 + phase;
-    Inputs {
-        omega_rad_s: omega,
-        twist: BodyTwist {
-            vx_m_s: 0.25,
-            ..BodyTwist::default()
-        },
-        body: BodyConfiguration {
-            theta_a_rad: 0.2 * phase,
-            theta_b_rad: 0.3 * phase,
-            alpha_rad: 0.5 * phase,
-        },
-    }
-}
+use slipctl_core::{ControllerConfig, Inputs};
 
 fn bench_step(c: &mut Criterion) {
-    let precomputed: Vec<Inputs<7>> = (0..1000).map(inputs).collect();
+    let precomputed: Vec<Inputs<7>> = (0..1000).map(varying_inputs).collect();
     let mut group = c.benchmark_group("controller");
     for (name, sees_c) in [
         ("step_7_wheels", false),
