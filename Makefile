@@ -1,7 +1,7 @@
 # slipctl: one entry point for people and CI (.ci/run calls `make test`).
 #
 #   make demo    build everything and run the Table II comparison on the simulated vehicle
-#   make test    build everything and run every default test (Rust and Python)
+#   make test    build everything, lint, prove no_std/no-panic, run every default test
 #   make lint    cargo fmt --check, clippy -D warnings, ruff
 #   make bench   criterion benchmarks and the Python-side comparisons
 #
@@ -42,7 +42,7 @@ build: $(STAMP)
 demo: build
 	$(VENV)/bin/slipctl compare --out out/demo
 
-test: build test-rust nostd nopanic test-python
+test: build lint test-rust nostd nopanic test-python
 
 test-rust:
 	cargo test --workspace --exclude slipctl-py
