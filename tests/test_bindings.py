@@ -236,3 +236,47 @@ def test_config_error_is_a_value_error():
     assert issubclass(slipctl.ConfigError, ValueError)
     with pytest.raises(ValueError, match="`gear_ratio`"):
         slipctl.ControllerConfig(gear_ratio=0.0)
+
+
+config_values = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(10**20), 10**20),
+    st.booleans(),
+    st.text(max_size=8),
+    st.none(),
+    st.lists(st.floats(), max_size=3),
+)
+config_keys = st.one_of(st.sampled_from(slipctl.ControllerConfig.keys()), st.text(max_size=12))
+
+
+@settings(max_examples=300)
+@given(st.dictionaries(config_keys, config_values, max_size=4))
+def test_any_config_input_is_valid_or_names_a_key(fields):
+    try:
+        cfg = slipctl.ControllerConfig(**fields)
+    except slipctl.ConfigError as exc:
+        assert any(f"`{k}`" in str(exc) for k in fields), str(exc)
+    else:
+        slipctl.Controller(cfg)  # a config that constructs also builds
+
+
+step_args = st.one_of(
+    st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=9),
+    st.text(max_size=5),
+    st.none(),
+    st.integers(),
+    st.builds(np.zeros, st.tuples(st.integers(0, 3), st.integers(0, 8))),
+)
+
+
+@settings(max_examples=300)
+@given(step_args, st.floats(allow_nan=True, allow_infinity=True))
+def test_any_step_input_gives_torques_or_a_named_error(omega, vx):
+    ctl = slipctl.Controller()
+    try:
+        res = ctl.step(omega, vx)
+    except (TypeError, ValueError) as exc:
+        assert "omega_rad_s" in str(exc)
+    else:
+        tau = res.tau_out_nm
+        assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= 3.0)
