@@ -13,6 +13,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from slipctl import proto
+from slipctl.sim.params import VehicleParams, WorldParams
+
+# Table I values come from the simulator's parameter set, their one home.
+_TABLE_I = VehicleParams()
+_WORLD = WorldParams()
 
 NUM_WHEELS = 7
 
@@ -26,9 +31,9 @@ class WheelParams:
     """The simple motor-and-wheel plant (firmware_sim.wheel_plant)."""
 
     # 132 mm wheel diameter, Table I.
-    wheel_radius_m: float = 0.066
+    wheel_radius_m: float = _TABLE_I.wheel_radius_m
     # 7.8 kg front + 13.8 kg rear body, Table I.
-    vehicle_mass_kg: float = 21.6
+    vehicle_mass_kg: float = _TABLE_I.total_mass_kg
     # Wheel (≈0.5 kg disc: 0.5·m·r² ≈ 1.1e-3) plus the rotor reflected through the
     # gear (k²·J_m = 100² · 1e-6): the rotor dominates, as it does on real gearmotors.
     wheel_inertia_kgm2: float = 0.011
@@ -39,8 +44,8 @@ class WheelParams:
     # speed–torque limit matters only when a wheel spins free.
     motor_no_load_speed_rad_s: float = 8.0
     # Friction coefficient (Table I static 0.4; the dynamic 0.3 applies past peak slip).
-    mu_static: float = 0.4
-    mu_dynamic: float = 0.3
+    mu_static: float = _WORLD.mu_static
+    mu_dynamic: float = _WORLD.mu_dynamic
     # Slip speed at which traction saturates: a smooth stand-in for tyre stiffness, small
     # enough that rolling wheels barely slip, large enough for a stable 0.25 ms substep.
     slip_saturation_m_s: float = 0.02
@@ -51,7 +56,7 @@ class WheelParams:
     # stable and accurate.
     substeps: int = 4
     # Gravity, and the incline the vehicle stands on (alpha, reported as tilt pitch).
-    gravity_m_s2: float = 9.81
+    gravity_m_s2: float = _WORLD.gravity_m_s2
     incline_rad: float = 0.0
     # Normal load share per wheel (sums to 1): all seven touch the ground on flat floor.
     load_share: tuple[float, ...] = field(default_factory=lambda: (1.0 / NUM_WHEELS,) * NUM_WHEELS)
