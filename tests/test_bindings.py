@@ -19,11 +19,13 @@ DIR = np.array([1.0, 0.0, -1.0, 1.0, 1.0, 0.0, -1.0])
 
 
 def test_jacobian_at_rest_is_plus_minus_one():
-    m = slipctl.jacobian(0.0, 0.0, 0.0, r1=0.235, r2=0.22)
+    m = slipctl.jacobian(0.0, 0.0, 0.0, r1=0.2975, r2=0.1175)
     assert m.shape == (7, 3)
     np.testing.assert_array_equal(m[:, 0], DIR)
     np.testing.assert_array_equal(m[:, 1], [0, -1, 0, 0, 0, 1, 0])
-    np.testing.assert_allclose(m[:, 2], [0.22, 0.235, 0.22, 0, 0.22, 0.235, 0.22], rtol=1e-6)
+    np.testing.assert_allclose(
+        m[:, 2], [0.1175, 0.2975, 0.1175, 0, 0.1175, 0.2975, 0.1175], rtol=1e-6
+    )
 
 
 def test_jacobian_climbing_by_hand():

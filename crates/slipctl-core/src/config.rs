@@ -73,11 +73,15 @@ impl ControllerConfig<7> {
             // Not in the paper. 50:1 puts 0.25 m/s (3.79 rad/s at the wheel) at
             // 1 810 rpm at the motor, mid-range for a small DC gearmotor.
             gear_ratio: 50.0,
-            // Not in the paper. R1: the lateral wheels sit about as far from the yaw
-            // axis as the front and rear axles (Table I spacings 255 and 215 mm,
-            // mean 235 mm). R2: half the 540 mm width less 50 mm for the wheel.
-            r1_m: 0.235,
-            r2_m: 0.22,
+            // Not in the paper; eq. (2) gives one arm per column, so each is a mean.
+            // Table I's "length" 195/400 mm is the hub spacing middle→front and
+            // middle→rear (195 + 400 + 132 = 727 mm ≈ the 750 mm prototype, as the
+            // simulator reads it), so its "distance between wheels" 255/215 mm is
+            // the lateral spacing within the front and rear pairs.
+            // R1: the lateral wheels 2 and 6 taken at the front and rear axles,
+            // (0.195 + 0.400)/2. R2: half the pair spacings, (0.255 + 0.215)/4.
+            r1_m: 0.2975,
+            r2_m: 0.1175,
             layout: PAPER_LAYOUT,
             pid: PidGains {
                 // Chosen once, for the standard controller on flat ground, by

@@ -237,8 +237,8 @@ pub fn jacobian<const N: usize>(
 mod tests {
     use super::*;
 
-    const R1: f32 = 0.235;
-    const R2: f32 = 0.22;
+    const R1: f32 = 0.2975;
+    const R2: f32 = 0.1175;
 
     fn close(a: f32, b: f32) -> bool {
         (a - b).abs() <= 1e-6 * (1.0 + (b).abs())
