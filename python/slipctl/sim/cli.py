@@ -28,7 +28,7 @@ from slipctl.sim.experiments import (
     table_ii,
     world_with_mu,
 )
-from slipctl.sim.params import SensorParams, VehicleParams
+from slipctl.sim.params import CONTACT_MODELS, SensorParams, VehicleParams, WorldParams
 from slipctl.sim.terrain import FLAT, Obstacle
 from slipctl.sim.variants import COMPARED, STANDARD_GAINS, VARIANTS
 
@@ -113,14 +113,18 @@ def cmd_sim(args: argparse.Namespace) -> int:
         obstacle,
         gains=gains,
         vehicle=vehicle,
-        world=world_with_mu(args.mu),
+        world=world_with_mu(args.mu, WorldParams(contact_model=args.contact)),
         sensors=sensors,
         duration_s=args.duration,
     )
     wall = time.perf_counter() - start
     m = run_metrics(rec).to_dict()
+    m["contact_model"] = args.contact
     m["real_time_factor"] = float(rec.time_s[-1] / wall)
-    print(f"{args.controller} on {obstacle.describe()}, μ_s = {args.mu}, gains {gains}")
+    print(
+        f"{args.controller} on {obstacle.describe()}, μ_s = {args.mu},"
+        f" {args.contact} contact, gains {gains}"
+    )
     outcome = "climbed" if rec.success else ("stalled" if rec.stalled else "did not climb")
     print(f"  {outcome}; simulated {rec.time_s[-1]:.2f} s in {wall:.2f} s")
     for name, w in m["wheels"].items():
@@ -176,9 +180,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     controllers = tuple(args.controllers)
     metrics, records = table_ii(
-        controllers, args.jobs, keep=("standard", "proposed"), progress=not args.quiet
+        controllers,
+        args.jobs,
+        keep=("standard", "proposed"),
+        progress=not args.quiet,
+        contact_model=args.contact,
     )
-    print(f"PID gains (all controllers): {STANDARD_GAINS}")
+    print(f"PID gains (all controllers): {STANDARD_GAINS}; {args.contact} contact")
     for name, by_ctl in metrics.items():
         ob = next(iter(by_ctl.values()))["obstacle"]
         print()
@@ -190,7 +198,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
         std, prop = records.get((name, "standard")), records.get((name, "proposed"))
         if std is not None and prop is not None:
             path = out / f"fig10_{name}.png"
-            fig10(std, prop, path, f"Fig. 10 as simulated: {std.obstacle.describe()}")
+            title = f"Fig. 10 as simulated: {std.obstacle.describe()}"
+            if args.contact != "coulomb":
+                title += f", {args.contact} contact"
+            fig10(std, prop, path, title)
             print(f"wrote {path}")
     # The 30° slope: the steepest reading every controller climbs.
     pair = ("slope30", "standard"), ("slope30", "proposed")
@@ -205,7 +216,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
             climb_gif([records[k] for k in pair], gif_path)
             print(f"wrote {gif_path}")
     print(f"compare took {time.perf_counter() - start:.1f} s")
-    _write_json(args.json, _clean({"gains": STANDARD_GAINS, "table_ii": metrics}))
+    _write_json(
+        args.json,
+        _clean({"gains": STANDARD_GAINS, "contact_model": args.contact, "table_ii": metrics}),
+    )
     return 0
 
 
@@ -220,15 +234,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     controllers = tuple(args.controllers)
     progress = not args.quiet
-    summary: dict[str, Any] = {"gains": STANDARD_GAINS}
+    contact = args.contact
+    summary: dict[str, Any] = {"gains": STANDARD_GAINS, "contact_model": contact}
 
-    steps = height_sweep("step", STEP_HEIGHTS_M, controllers, (0.4,), args.jobs, progress)
-    ramps = height_sweep("ramp45", RAMP_HEIGHTS_M, controllers, (0.4,), args.jobs, progress)
+    steps = height_sweep("step", STEP_HEIGHTS_M, controllers, (0.4,), args.jobs, progress, contact)
+    ramps = height_sweep(
+        "ramp45", RAMP_HEIGHTS_M, controllers, (0.4,), args.jobs, progress, contact
+    )
     best_step = highest_climbed(steps)
     best_ramp = highest_climbed(ramps)
     qs = quasi_static_step_limit_m(0.4)
     print()
-    print("highest obstacle climbed at μ_s = 0.4 (every lower height climbed too)")
+    print(f"highest obstacle climbed at μ_s = 0.4, {contact} contact (every lower height too)")
     print(f"{'controller':14} vertical step [mm]   45° ramp [mm]   paper (prototype) step [mm]")
     for c in controllers:
         paper = PAPER_STEP_MM.get(c)
@@ -248,7 +265,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if not args.no_map:
         map_ctl = tuple(c for c in MAP_CONTROLLERS if c in controllers)
         mus = tuple(m for m in args.mus if m != 0.4)
-        extra = height_sweep("step", MAP_HEIGHTS_M, map_ctl, mus, args.jobs, progress)
+        extra = height_sweep("step", MAP_HEIGHTS_M, map_ctl, mus, args.jobs, progress, contact)
         grid_rows = [
             r
             for r in steps + extra
@@ -313,6 +330,12 @@ def register(subparsers: Any) -> None:
         help="eq. (2) angles from the contacts, or from potentiometer and tilt meter only",
     )
     sim.add_argument("--seed", type=int, default=0)
+    sim.add_argument(
+        "--contact",
+        choices=CONTACT_MODELS,
+        default="coulomb",
+        help="wheel-ground contact: rigid Coulomb (default) or slip-dependent tyre",
+    )
     sim.add_argument("--tune", action="store_true", help="run the flat-ground gain selection")
     sim.add_argument(
         "--power-balance",
@@ -335,6 +358,12 @@ def register(subparsers: Any) -> None:
         p.add_argument("--jobs", type=int, default=default_jobs(), help="worker processes")
         p.add_argument("--controllers", nargs="+", choices=sorted(VARIANTS), default=COMPARED)
         p.add_argument("--quiet", action="store_true", help="no progress bars")
+        p.add_argument(
+            "--contact",
+            choices=CONTACT_MODELS,
+            default="coulomb",
+            help="wheel-ground contact: rigid Coulomb (default) or slip-dependent tyre",
+        )
         if name == "compare":
             p.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
         else:

@@ -80,13 +80,15 @@ class Case:
     obstacle: Obstacle
     mu_static: float = 0.4
     keep_record: bool = False
+    contact_model: str = "coulomb"
 
 
 def run_case(case: Case) -> tuple[dict[str, Any], Record | None]:
     """Worker entry point: one run, its metrics and (optionally) its telemetry."""
-    world = world_with_mu(case.mu_static)
+    world = world_with_mu(case.mu_static, WorldParams(contact_model=case.contact_model))
     rec = run(case.controller, case.obstacle, world=world)
     metrics = run_metrics(rec).to_dict()
+    metrics["contact_model"] = case.contact_model
     metrics["mu_static"] = case.mu_static
     metrics["height_m"] = case.obstacle.height_m
     metrics["run_m"] = case.obstacle.run_m
@@ -94,15 +96,19 @@ def run_case(case: Case) -> tuple[dict[str, Any], Record | None]:
 
 
 def table_ii(
-    controllers: Iterable[str], jobs: int, keep: Iterable[str] = (), progress: bool = True
+    controllers: Iterable[str],
+    jobs: int,
+    keep: Iterable[str] = (),
+    progress: bool = True,
+    contact_model: str = "coulomb",
 ) -> tuple[dict[str, dict[str, dict[str, Any]]], dict[tuple[str, str], Record]]:
-    """Every controller on both readings of the 0.1 m slope.
+    """Every controller on the three readings of the 0.1 m slope.
 
     Returns metrics[obstacle][controller] and the records of ``keep`` controllers.
     """
     keep = set(keep)
     cases = [
-        Case(c, ob, keep_record=c in keep)
+        Case(c, ob, keep_record=c in keep, contact_model=contact_model)
         for name, ob in table_ii_obstacles().items()
         for c in controllers
     ]
@@ -132,10 +138,14 @@ def height_sweep(
     mus: Iterable[float],
     jobs: int,
     progress: bool = True,
+    contact_model: str = "coulomb",
 ) -> list[dict[str, Any]]:
     """Every controller × friction × height; one metrics row per run."""
     cases = [
-        Case(c, make_obstacle(kind, h), mu) for mu in mus for h in heights_m for c in controllers
+        Case(c, make_obstacle(kind, h), mu, contact_model=contact_model)
+        for mu in mus
+        for h in heights_m
+        for c in controllers
     ]
     rows = []
     for m, _ in parallel_map(run_case, cases, jobs, f"{kind} sweep", progress):

@@ -90,6 +90,41 @@ class VehicleParams:
         return replace(self, **changes)
 
 
+# Contact models: "coulomb" (rigid, stick below μ_s, slide at μ_d; the default)
+# or "tyre" (tangential force a function of the wheel's longitudinal slip).
+CONTACT_MODELS = ("coulomb", "tyre")
+
+
+@dataclass(frozen=True)
+class TyreParams:
+    """The slip-dependent ("tyre") contact, used when ``WorldParams.contact_model == "tyre"``.
+
+    F_t = N·μ(s), μ(s) the Burckhardt curve c1·(1 − e^(−c2·s)) − c3·s (odd in s),
+    fitted to three points: peak μ_s (``WorldParams.mu_static``, Table I's 0.4) at
+    ``slip_at_peak``, and μ_d (``WorldParams.mu_dynamic``, Table I's 0.3) at full
+    slip. See ``slipctl.sim.tyre``.
+    """
+
+    # Slip at the peak of μ(s). Not given by the paper, and no measured curve for
+    # the prototype's rollers is published. Chosen from rolling-contact theory
+    # before any run: for a solid elastomer roller on a rigid floor the traction
+    # saturates (full sliding of the contact patch) at a creep of about μ·a/R
+    # (Carter 1926; K. L. Johnson, Contact Mechanics, 1985, §8.4), a the contact
+    # half-length along the rolling direction. Hertz contact of a 90 Shore A
+    # polyurethane roller (E ≈ 40 MPa, ν ≈ 0.5, so E* ≈ 53 MPa; barrel radius
+    # ≈ 20 mm across, the 66 mm wheel radius along) under the middle wheel's 95 N:
+    # a ≈ 5 mm, μ·a/R ≈ 0.4 · 5/66 ≈ 0.03; a softer 70 Shore A rubber (E ≈ 8 MPa)
+    # gives ≈ 0.045, a flat 20 mm-wide line contact ≈ 0.016. Hard rollers on a
+    # hard floor peak at a few percent, like rail wheels (≈ 1 %), far below a
+    # pneumatic car tyre (10–20 %). Taken: 3 %.
+    slip_at_peak: float = 0.03
+    # v_eps of the regularised slip s = (r·ω − v)/max(|r·ω|, |v|, v_eps): below
+    # it the slip is the slip speed over v_eps, so s stays finite at rest. 4 % of
+    # the running speed; a parked wheel holding a traction ratio f creeps at
+    # ≈ v_eps·s(f) (≈ 20 µm/s at f = 0.1, tests/test_sim_tyre.py measures it).
+    slip_speed_floor_m_s: float = 0.01
+
+
 @dataclass(frozen=True)
 class WorldParams:
     """Gravity, contact and solver settings."""
@@ -115,6 +150,10 @@ class WorldParams:
     # control tick, chosen by tests/test_sim_convergence.py.
     control_period_s: float = 0.001
     substeps: int = 1
+    # "coulomb" (default) or "tyre" (CONTACT_MODELS); the tyre curve's peak and
+    # sliding values are mu_static and mu_dynamic above.
+    contact_model: str = "coulomb"
+    tyre: TyreParams = field(default_factory=TyreParams)
 
     @property
     def physics_dt_s(self) -> float:

@@ -17,6 +17,20 @@ coefficient, above it the dynamic one. Contact forces are the solver's impulses
 (``post_solve``, ``Arbiter.total_impulse``) divided by the step, split along the
 contact normal and tangent.
 
+With ``WorldParams.contact_model == "tyre"`` the wheels' shapes have no
+friction, so the solver supplies only the normal force, and the tangential
+force is the slip-dependent tyre force F_t = N·μ(s) (``slipctl.sim.tyre``),
+applied at each contact point on the wheel body every physics step (the ground
+is static, so its equal and opposite force needs no body). N and the contact
+normal are the previous step's (from ``post_solve``); s is the regularised
+slip s = (r·ω − v)/max(|r·ω|, |v|, v_eps), v the hub speed along the contact
+tangent. The tyre is stiff (dF_t/d(r·ω) ≈ 3·10⁴ N/(m/s) at the running speed,
+far more near rest), so the force is linearly implicit in the wheel's own spin:
+F_t is evaluated at the rim speed the wheel will have after the step under
+its motor torque and F_t itself (one linear equation per wheel, exact at steady
+rolling), while v and N are taken from the start of the step. An explicit
+force would need steps below ~0.1 ms at the running speed and ~µs at rest.
+
 Sign conventions: pymunk angles are counter-clockwise, so a wheel rolling
 forward (+x) turns clockwise. ``*_fwd`` quantities are "forward positive":
 ω_fwd = −ω_pymunk, and a forward drive torque is applied as −τ on the wheel.
@@ -29,8 +43,9 @@ from dataclasses import dataclass, field
 
 import pymunk
 
-from slipctl.sim.params import VehicleParams, WorldParams
+from slipctl.sim.params import CONTACT_MODELS, VehicleParams, WorldParams
 from slipctl.sim.terrain import FLOOR_HALF_LENGTH_M, Obstacle
+from slipctl.sim.tyre import TyreCurve, fit
 
 AXLES = ("front", "middle", "rear")
 _GROUND_TYPE = 1
@@ -38,6 +53,9 @@ _WHEEL_TYPE_BASE = 10
 # Hubs start this far above their resting height so that the first contact is
 # resolved without an initial overlap kick.
 _DROP_M = 0.0005
+# The tyre model solves for the rim speed after the step to this [m/s]
+# (1e-9 m/s of slip speed is ~3e-5 N of tyre force at the running speed).
+_RIM_TOLERANCE_M_S = 1e-9
 
 
 @dataclass
@@ -50,12 +68,15 @@ class ContactSums:
     gamma_rad: float = 0.0
     best_normal_n: float = -1.0
     contacts: int = 0
+    # Per contact: (normal force, contact normal x, y), n from the wheel into the ground.
+    points: list[tuple[float, float, float]] = field(default_factory=list)
 
     def clear(self) -> None:
         self.normal_n = 0.0
         self.tangential_n = 0.0
         self.best_normal_n = -1.0
         self.contacts = 0
+        self.points = []
 
 
 @dataclass
@@ -95,9 +116,18 @@ class VehicleWorld:
         obstacle: Obstacle,
         middle_x_m: float = 0.0,
     ) -> None:
+        if world.contact_model not in CONTACT_MODELS:
+            raise ValueError(
+                f"contact_model must be one of {CONTACT_MODELS}, not {world.contact_model!r}"
+            )
         self.vehicle = vehicle
         self.world = world
         self.obstacle = obstacle
+        self.tyre_curve: TyreCurve | None = (
+            fit(world.mu_static, world.mu_dynamic, world.tyre.slip_at_peak)
+            if world.contact_model == "tyre"
+            else None
+        )
         self.space = pymunk.Space()
         self.space.gravity = (0.0, -world.gravity_m_s2)
         self.space.iterations = world.solver_iterations
@@ -107,13 +137,18 @@ class VehicleWorld:
         self._build_vehicle(middle_x_m)
         self._contact_dt_s = world.physics_dt_s
         for i, axle in enumerate(self.axles):
-            self.space.on_collision(
-                _WHEEL_TYPE_BASE + i,
-                _GROUND_TYPE,
-                pre_solve=self._pre_solve,
-                post_solve=self._post_solve,
-                data=axle,
-            )
+            if self.tyre_curve is None:
+                self.space.on_collision(
+                    _WHEEL_TYPE_BASE + i,
+                    _GROUND_TYPE,
+                    pre_solve=self._pre_solve,
+                    post_solve=self._post_solve,
+                    data=axle,
+                )
+            else:
+                self.space.on_collision(
+                    _WHEEL_TYPE_BASE + i, _GROUND_TYPE, post_solve=self._post_solve, data=axle
+                )
 
     # -- construction -----------------------------------------------------------------
 
@@ -159,7 +194,8 @@ class VehicleWorld:
             body = pymunk.Body(wheels * p.wheel_mass_kg, wheels * wheel_moment)
             body.position = hub
             shape = pymunk.Circle(body, r)
-            shape.friction = 1.0
+            # Tyre model: no solver friction, the tangential force is applied explicitly.
+            shape.friction = 1.0 if self.world.contact_model == "coulomb" else 0.0
             shape.elasticity = self.world.elasticity
             shape.collision_type = _WHEEL_TYPE_BASE + i
             shape.filter = no_self_collision
@@ -206,6 +242,7 @@ class VehicleWorld:
         c.normal_n += normal
         c.tangential_n += (jx * tx + jy * ty) / dt
         c.contacts += 1
+        c.points.append((normal, nx, ny))
         if normal > c.best_normal_n:
             c.best_normal_n = normal
             c.gamma_rad = math.atan2(ty, tx)
@@ -218,14 +255,99 @@ class VehicleWorld:
         The torques must already respect the motors' limits; the caller
         re-evaluates them each step from the current speeds.
         """
-        for axle, tau in zip(self.axles, tau_fwd_axle_nm, strict=True):
-            axle.contact.clear()
-            axle.body.torque = -tau
+        tyre_forces = [0.0, 0.0, 0.0]
+        for i, (axle, tau) in enumerate(zip(self.axles, tau_fwd_axle_nm, strict=True)):
+            if self.tyre_curve is not None:
+                fx, fy, torque, tyre_forces[i] = self._tyre_force(axle, tau, dt_s)
+                axle.contact.clear()
+                axle.body.force = (fx, fy)
+                axle.body.torque = torque - tau
+            else:
+                axle.contact.clear()
+                axle.body.torque = -tau
             axle.chassis.torque += tau
         self._contact_dt_s = dt_s
         self.space.step(dt_s)
         self.time_s += dt_s
+        if self.tyre_curve is not None:
+            # The solver's tangential impulses are zero (no friction); F_t is the tyre's.
+            for axle, f in zip(self.axles, tyre_forces, strict=True):
+                axle.contact.tangential_n += f
         self.snapshot()
+
+    def _tyre_force(
+        self, axle: Axle, tau_fwd_nm: float, dt_s: float
+    ) -> tuple[float, float, float, float]:
+        """The tyre force for the coming step on one axle, from the last step's contacts.
+
+        Returns the force on the wheel body (x, y), its torque about the hub
+        (counter-clockwise) and the sum of the forward tangential forces.
+
+        Implicit in the wheel's spin: with R = r·ω (forward rim speed) the wheel
+        integrates R1 = R0 + dt·r·(τ − r·ΣF_c)/I, and each contact's force is
+        taken at the rim speed it produces, F_c = N_c·μ(s_c(R1)), s_c from R1
+        and the contact's hub speed v_c at the step's start. h(R1) = R1 − R0 −
+        dt·r·(τ − r·ΣN_c·μ(s_c(R1)))/I changes sign across
+        R0 + dt·r·(τ ∓ r·μ_peak·ΣN_c)/I, so the root is bracketed; it is found
+        by Newton steps kept inside the bracket (bisection when one leaves it).
+        """
+        curve = self.tyre_curve
+        assert curve is not None
+        rows = [
+            (normal, -ny, nx, axle.vx * -ny + axle.vy * nx)
+            for normal, nx, ny in axle.contact.points
+            if normal > 0.0
+        ]
+        if not rows:
+            return 0.0, 0.0, 0.0, 0.0
+        r = self.vehicle.wheel_radius_m
+        v_eps = self.world.tyre.slip_speed_floor_m_s
+        gain = dt_s * r / axle.body.moment
+        rim0 = -axle.w * r
+        free = rim0 + gain * tau_fwd_nm
+        reach = gain * r * curve.mu_peak * sum(row[0] for row in rows)
+        lo, hi = free - reach, free + reach
+
+        def forces(rim: float) -> tuple[float, float]:
+            """ΣF_c at rim speed ``rim`` and its derivative in ``rim``."""
+            total = slope_sum = 0.0
+            for normal, _, _, v in rows:
+                scale = max(abs(rim), abs(v), v_eps)
+                slip = (rim - v) / scale
+                mu, slope = curve.mu_and_slope(slip)
+                if scale == abs(rim) and abs(rim) > v_eps and abs(rim) >= abs(v):
+                    ds_drim = v * math.copysign(1.0, rim) / (rim * rim)
+                else:
+                    ds_drim = 1.0 / scale
+                total += normal * mu
+                slope_sum += normal * slope * ds_drim
+            return total, slope_sum
+
+        rim = min(max(rim0, lo), hi)
+        for _ in range(60):
+            total, slope_sum = forces(rim)
+            h = rim - free + gain * r * total
+            if abs(h) < _RIM_TOLERANCE_M_S:
+                break
+            if h > 0.0:
+                hi = rim
+            else:
+                lo = rim
+            if hi - lo < _RIM_TOLERANCE_M_S:
+                break
+            dh = 1.0 + gain * r * slope_sum
+            step = rim - h / dh if dh > 0.0 else lo - 1.0
+            rim = step if lo < step < hi else 0.5 * (lo + hi)
+        fx = fy = f_sum = 0.0
+        for normal, tx, ty, v in rows:
+            scale = max(abs(rim), abs(v), v_eps)
+            f = normal * curve.mu((rim - v) / scale)
+            fx += f * tx
+            fy += f * ty
+            f_sum += f
+        # A forward force at the contact point hub + r·n turns the wheel backwards
+        # (counter-clockwise): (r·n) × (f·t) = r·f.
+        return fx, fy, r * f_sum, f_sum
 
     def snapshot(self) -> None:
         """Read the state every user of this step needs, once."""
