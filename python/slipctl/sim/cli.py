@@ -28,7 +28,13 @@ from slipctl.sim.experiments import (
     table_ii,
     world_with_mu,
 )
-from slipctl.sim.params import CONTACT_MODELS, SensorParams, VehicleParams, WorldParams
+from slipctl.sim.params import (
+    CONTACT_MODELS,
+    SensorParams,
+    TyreParams,
+    VehicleParams,
+    WorldParams,
+)
 from slipctl.sim.terrain import FLAT, Obstacle
 from slipctl.sim.variants import COMPARED, STANDARD_GAINS, VARIANTS
 
@@ -113,17 +119,27 @@ def cmd_sim(args: argparse.Namespace) -> int:
         obstacle,
         gains=gains,
         vehicle=vehicle,
-        world=world_with_mu(args.mu, WorldParams(contact_model=args.contact)),
+        world=world_with_mu(
+            args.mu,
+            WorldParams(
+                contact_model=args.contact,
+                tyre=TyreParams(slip_at_peak=args.tyre_peak_slip),
+            ),
+        ),
         sensors=sensors,
         duration_s=args.duration,
     )
     wall = time.perf_counter() - start
     m = run_metrics(rec).to_dict()
     m["contact_model"] = args.contact
+    contact = args.contact
+    if contact == "tyre":
+        m["tyre_slip_at_peak"] = args.tyre_peak_slip
+        contact += f" (peak at {100 * args.tyre_peak_slip:g} % slip)"
     m["real_time_factor"] = float(rec.time_s[-1] / wall)
     print(
         f"{args.controller} on {obstacle.describe()}, μ_s = {args.mu},"
-        f" {args.contact} contact, gains {gains}"
+        f" {contact} contact, gains {gains}"
     )
     outcome = "climbed" if rec.success else ("stalled" if rec.stalled else "did not climb")
     print(f"  {outcome}; simulated {rec.time_s[-1]:.2f} s in {wall:.2f} s")
@@ -335,6 +351,12 @@ def register(subparsers: Any) -> None:
         choices=CONTACT_MODELS,
         default="coulomb",
         help="wheel-ground contact: rigid Coulomb (default) or slip-dependent tyre",
+    )
+    sim.add_argument(
+        "--tyre-peak-slip",
+        type=float,
+        default=TyreParams().slip_at_peak,
+        help="tyre contact: slip at the peak of μ(s) (a sensitivity; default from params.py)",
     )
     sim.add_argument("--tune", action="store_true", help="run the flat-ground gain selection")
     sim.add_argument(
