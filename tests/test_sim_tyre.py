@@ -50,8 +50,10 @@ def test_curve_peak_full_slip_and_odd_symmetry():
 
 
 def test_curve_hand_checked_values():
-    # Coefficients for μ_peak 0.4 at 3 %, 0.3 at full slip (solved by hand from
-    # the three conditions, checked to 4 digits): c1 0.40357, c2 226.03, c3 0.10357.
+    # Coefficients for μ_peak 0.4 at 3 %, 0.3 at full slip: c1 0.40357, c2 226.03,
+    # c3 0.10357. By hand: e^(−226.03·0.03) = 0.001135, so μ(0.03)/c1 = 1 − 0.001135
+    # − 6.781·0.001135 = 0.99117 (c1 = 0.4/0.99117), c3 = c1·c2·0.001135 (peak),
+    # μ(1) = c1 − c3 = 0.30000.
     c = fit(0.4, 0.3, 0.03)
     assert (c.c1, c.c2, c.c3) == pytest.approx((0.40357, 226.03, 0.10357), rel=1e-4)
     # μ(0.01) = c1·(1 − e^(−2.2603)) − c3·0.01 = 0.40357·0.89567 − 0.00104 = 0.36042
@@ -162,18 +164,20 @@ def test_parked_on_the_literal_slope_creeps_at_the_slip_floor():
     # creep, at about v_eps·s (s ≈ 0.06–0.3 %, v_eps 10 mm/s: tens of µm/s).
     creep = _parked_creep_m_s(TYRE, 5.71)
     coulomb = _parked_creep_m_s(WorldParams(), 5.71)
-    assert -5e-5 < creep < -5e-6  # measured −2.0e-5 m/s (72 mm per hour), downhill
-    assert abs(coulomb) < 5e-6  # measured −1.4e-6 m/s: sticking contacts hold
+    assert -5e-5 < creep < -5e-6  # measured −2.2e-5 m/s (77 mm per hour), downhill
+    assert abs(coulomb) < 5e-6  # measured −2.8e-6 m/s: sticking contacts hold
 
 
 @pytest.mark.parametrize("rear_ratio", [0.2, 0.35])
 def test_steady_traction_settles_at_the_slip_the_curve_predicts(rear_ratio):
-    # Rolling at ~0.25 m/s, the front axle drives and the rear brakes with equal
+    # Rolling at ~0.19 m/s, the front axle drives and the rear brakes with equal
     # and opposite torques: the vehicle coasts at constant speed, each wheel in
     # torque balance F_t = τ/r. Its slip must be the curve's s(F_t/N). At steady
     # rolling the implicit step is exact (v, N constant), so what remains is the
-    # slow relaxation of the start; measured agreement after 1.5 s: 0.03 %
-    # relative. Tolerance 1 % of the slip.
+    # slow relaxation of the start: measured agreement after 1.5 s is better than
+    # 1e-6 relative (slips 0.15 %, −0.34 % at 0.2; 0.32 %, −1.5 % at 0.35, near the
+    # 3 % peak's knee). Tolerance 0.1 % of the slip: loose against that, tight
+    # against any error in the slip's definition or the force's scale.
     plant = VehiclePlant(FLAT, world=TYRE)
     curve = plant.world.tyre_curve
     assert curve is not None
@@ -192,7 +196,7 @@ def test_steady_traction_settles_at_the_slip_the_curve_predicts(rear_ratio):
     assert ft[0] == pytest.approx(tau / R, rel=0.01)
     assert ft[2] == pytest.approx(-tau / R, rel=0.01)
     for axle in (0, 2):
-        assert slip[axle] == pytest.approx(curve.slip_for(ratio[axle]), rel=0.01)
+        assert slip[axle] == pytest.approx(curve.slip_for(ratio[axle]), rel=1e-3)
     assert slip[0] > 0.0 > slip[2]
 
 

@@ -120,8 +120,9 @@ class TyreParams:
     slip_at_peak: float = 0.03
     # v_eps of the regularised slip s = (r·ω − v)/max(|r·ω|, |v|, v_eps): below
     # it the slip is the slip speed over v_eps, so s stays finite at rest. 4 % of
-    # the running speed; a parked wheel holding a traction ratio f creeps at
-    # ≈ v_eps·s(f) (≈ 20 µm/s at f = 0.1, tests/test_sim_tyre.py measures it).
+    # the running speed. A held wheel transmitting a traction ratio f creeps at
+    # ≈ v_eps·s(f) (13 µm/s at f = 0.1); the vehicle held at zero speed on the
+    # 5.7° slope creeps downhill at 2.2e-5 m/s (tests/test_sim_tyre.py).
     slip_speed_floor_m_s: float = 0.01
 
 
