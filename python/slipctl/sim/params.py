@@ -113,8 +113,8 @@ class TyreParams:
     # half-length along the rolling direction. Hertz contact of a 90 Shore A
     # polyurethane roller (E ≈ 40 MPa, ν ≈ 0.5, so E* ≈ 53 MPa; barrel radius
     # ≈ 20 mm across, the 66 mm wheel radius along) under the middle wheel's 95 N:
-    # a ≈ 5 mm, μ·a/R ≈ 0.4 · 5/66 ≈ 0.03; a softer 70 Shore A rubber (E ≈ 8 MPa)
-    # gives ≈ 0.045, a flat 20 mm-wide line contact ≈ 0.016. Hard rollers on a
+    # a ≈ 5.4 mm, μ·a/R ≈ 0.4 · 5.4/66 ≈ 0.033; a softer 70 Shore A rubber
+    # (E ≈ 8 MPa) gives ≈ 0.055, a flat 20 mm-wide line contact ≈ 0.016. Hard rollers on a
     # hard floor peak at a few percent, like rail wheels (≈ 1 %), far below a
     # pneumatic car tyre (10–20 %). Taken: 3 %.
     slip_at_peak: float = 0.03
