@@ -25,11 +25,12 @@ is static, so its equal and opposite force needs no body). N and the contact
 normal are the previous step's (from ``post_solve``); s is the regularised
 slip s = (r·ω − v)/max(|r·ω|, |v|, v_eps), v the hub speed along the contact
 tangent. The tyre is stiff (dF_t/d(r·ω) ≈ 3·10⁴ N/(m/s) at the running speed,
-far more near rest), so the force is linearly implicit in the wheel's own spin:
-F_t is evaluated at the rim speed the wheel will have after the step under
-its motor torque and F_t itself (one linear equation per wheel, exact at steady
-rolling), while v and N are taken from the start of the step. An explicit
-force would need steps below ~0.1 ms at the running speed and ~µs at rest.
+far more near rest), so the force is implicit in the wheel's own spin: F_t is
+evaluated at the rim speed the wheel will have after the step under its motor
+torque and F_t itself (one scalar nonlinear equation per wheel, solved by a
+bracketed Newton iteration; exact at steady rolling), while v and N are taken
+from the start of the step. An explicit force would need steps below ~0.1 ms
+at the running speed and ~µs at rest.
 
 Sign conventions: pymunk angles are counter-clockwise, so a wheel rolling
 forward (+x) turns clockwise. ``*_fwd`` quantities are "forward positive":
