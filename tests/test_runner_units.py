@@ -373,4 +373,4 @@ def test_hil_bad_numbers_are_argparse_errors(capsys):
     with pytest.raises(SystemExit) as info:
         main(["hil", "--seconds", "-1"])
     assert info.value.code == 2
-    assert "positive" in capsys.readouterr().err
+    assert "'-1' must be > 0.0" in capsys.readouterr().err

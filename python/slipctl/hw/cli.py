@@ -6,47 +6,11 @@ import argparse
 import json
 import sys
 
+from slipctl.argtypes import finite, integer, positive
 from slipctl.hw.timing import DEFAULT_BAUD
 
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0 or value != value or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive finite number")
-    return value
-
-
-def _finite_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if value != value or value in (float("inf"), float("-inf")):
-        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
-    return value
-
-
-def _baud(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"baud {text!r} is not an integer") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"baud {text!r} must be > 0")
-    return value
-
-
-def _rt_priority(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"rt priority {text!r} is not an integer") from None
-    if not 1 <= value <= 99:
-        raise argparse.ArgumentTypeError(f"rt priority {text!r} must be in 1..99")
-    return value
+_baud = integer(1)
+_rt_priority = integer(1, 99)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -62,12 +26,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--json", help="write the run summary here at exit")
     run.add_argument(
         "--vx",
-        type=_finite_float,
+        type=finite,
         default=0.0,
         help="body speed command, m/s (default 0: hold still)",
     )
     run.add_argument(
-        "--seconds", type=_positive_float, help="stop after this long (default: until Ctrl-C)"
+        "--seconds", type=positive, help="stop after this long (default: until Ctrl-C)"
     )
     run.add_argument(
         "--rt-priority", type=_rt_priority, help="run the loop SCHED_FIFO at this priority (1..99)"
@@ -77,14 +41,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     hil = subparsers.add_parser(
         "hil", help="run the same runner against the simulated boards on a pty"
     )
-    hil.add_argument("--seconds", type=_positive_float, default=10.0, help="board time to run")
+    hil.add_argument("--seconds", type=positive, default=10.0, help="board time to run")
     hil.add_argument(
         "--lockstep", action="store_true", help="one board tick per command: deterministic"
     )
     hil.add_argument("--faults", default="", help="e.g. drop=0.01,flip=0.001,garbage=0.001,seed=1")
     hil.add_argument("--plant", choices=("wheel", "vehicle"), default="wheel")
     hil.add_argument("--config", help="controller configuration (vehicle.toml)")
-    hil.add_argument("--vx", type=_finite_float, default=0.25, help="body speed command, m/s")
+    hil.add_argument("--vx", type=finite, default=0.25, help="body speed command, m/s")
     hil.add_argument(
         "--baud", type=_baud, default=DEFAULT_BAUD, help="nominal baud for the deadlines"
     )

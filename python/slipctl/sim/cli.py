@@ -19,6 +19,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from slipctl.argtypes import integer, non_negative, number, positive
 from slipctl.sim.experiments import (
     PAPER_STEP_MM,
     default_jobs,
@@ -326,19 +327,31 @@ def register(subparsers: Any) -> None:
     sim = subparsers.add_parser("sim", help="one closed-loop run on the simulated vehicle")
     sim.add_argument("--controller", choices=sorted(VARIANTS), default="proposed")
     sim.add_argument("--obstacle", choices=("flat", "ramp", "step"), default="ramp")
-    sim.add_argument("--height", type=float, default=0.1, help="obstacle height [m]")
-    sim.add_argument("--run-length", type=float, default=1.0, help="ramp run [m]")
-    sim.add_argument("--angle", type=float, default=None, help="ramp angle [deg] (overrides run)")
-    sim.add_argument("--mu", type=float, default=0.4, help="static friction (μ_d = 0.75 μ_s)")
+    sim.add_argument("--height", type=number(0.0, 1.0), default=0.1, help="obstacle height [m]")
+    sim.add_argument("--run-length", type=positive, default=1.0, help="ramp run [m]")
     sim.add_argument(
-        "--stall-torque", type=float, default=None, help="motor stall torque at the wheel [N·m]"
+        "--angle",
+        type=number(0.0, 90.0, lo_open=True, hi_open=True),
+        default=None,
+        help="ramp angle [deg] (overrides run)",
+    )
+    sim.add_argument(
+        "--mu",
+        type=number(0.0, 2.0, lo_open=True),
+        default=0.4,
+        help="static friction (μ_d = 0.75 μ_s)",
+    )
+    sim.add_argument(
+        "--stall-torque", type=positive, default=None, help="motor stall torque at the wheel [N·m]"
     )
     for key, unit in (("kp", "N·m/(rad/s)"), ("ki", "N·m/rad"), ("kd", "N·m·s/rad")):
-        sim.add_argument(f"--{key}", type=float, default=None, help=f"PID {key} [{unit}]")
-    sim.add_argument("--duration", type=float, default=None, help="fixed duration [s]")
-    sim.add_argument("--encoder-cpr", type=int, default=0, help="encoder counts per motor turn")
-    sim.add_argument("--omega-noise", type=float, default=0.0, help="speed noise [rad/s]")
-    sim.add_argument("--angle-noise", type=float, default=0.0, help="angle noise [rad]")
+        sim.add_argument(f"--{key}", type=non_negative, default=None, help=f"PID {key} [{unit}]")
+    sim.add_argument("--duration", type=positive, default=None, help="fixed duration [s]")
+    sim.add_argument(
+        "--encoder-cpr", type=integer(0), default=0, help="encoder counts per motor turn"
+    )
+    sim.add_argument("--omega-noise", type=non_negative, default=0.0, help="speed noise [rad/s]")
+    sim.add_argument("--angle-noise", type=non_negative, default=0.0, help="angle noise [rad]")
     sim.add_argument(
         "--eq2-source",
         choices=("contact", "joint_tilt"),
@@ -354,7 +367,7 @@ def register(subparsers: Any) -> None:
     )
     sim.add_argument(
         "--tyre-peak-slip",
-        type=float,
+        type=number(0.0, 1.0, lo_open=True, hi_open=True),
         default=TyreParams().slip_at_peak,
         help="tyre contact: slip at the peak of μ(s) (a sensitivity; default from params.py)",
     )
@@ -377,7 +390,7 @@ def register(subparsers: Any) -> None:
         p = subparsers.add_parser(name, help=text)
         p.add_argument("--out", default=str(DEFAULT_OUT), help="output directory")
         p.add_argument("--json", help="write a JSON summary")
-        p.add_argument("--jobs", type=int, default=default_jobs(), help="worker processes")
+        p.add_argument("--jobs", type=integer(1), default=default_jobs(), help="worker processes")
         p.add_argument("--controllers", nargs="+", choices=sorted(VARIANTS), default=COMPARED)
         p.add_argument("--quiet", action="store_true", help="no progress bars")
         p.add_argument(
@@ -389,6 +402,6 @@ def register(subparsers: Any) -> None:
         if name == "compare":
             p.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
         else:
-            p.add_argument("--mus", type=float, nargs="+", default=MAP_MUS)
+            p.add_argument("--mus", type=number(0.0, 2.0, lo_open=True), nargs="+", default=MAP_MUS)
             p.add_argument("--no-map", action="store_true", help="skip the friction map")
         p.set_defaults(func=func)
