@@ -186,7 +186,10 @@ def test_silence_makes_safe_after_5_periods_not_sooner(raw):
         assert time.perf_counter() - t0 < 1.0
     elapsed_ms = (time.perf_counter() - t0) * 1e3
     event = runner.stats.safe_events[-1]
-    assert event["bad_frames"] == 5
+    # Not sooner than 5 periods. Wall-clock silence is counted in periods, so a
+    # scheduler stall on a loaded machine can add one in a single cycle; the exact
+    # "at the 5th frame" rule is asserted deterministically by the lockstep tests.
+    assert event["bad_frames"] >= 5
     assert elapsed_ms >= 5.0 and event["ms_after_last_good"] >= 5.0
     assert [c.flags for c in board.commands()] == [0]  # nothing but the SAFE disable
 
