@@ -162,23 +162,10 @@ impl WheelGeometry {
         };
         [x, self.y_coef, yaw]
     }
-
-    /// This wheel's speed reference at the wheel shaft, `row · Ẋ / r` [rad/s].
-    pub fn omega_ref_rad_s(
-        &self,
-        factors: &Factors,
-        r1_m: f32,
-        r2_m: f32,
-        wheel_radius_m: f32,
-        twist: &BodyTwist,
-    ) -> f32 {
-        let [x, y, yaw] = self.row(factors, r1_m, r2_m);
-        (x * twist.vx_m_s + y * twist.vy_m_s + yaw * twist.yaw_rate_rad_s) / wheel_radius_m
-    }
 }
 
-/// A layout row with the arms and the wheel radius folded in, so that a step
-/// evaluates a wheel's reference with four multiply-adds and no branch.
+/// A layout row with its factor kind and arms resolved once, at build, so that a
+/// step evaluates a wheel's reference with a few multiply-adds and no `match`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResolvedRow {
     x_sign: f32,
@@ -205,8 +192,8 @@ impl ResolvedRow {
         }
     }
 
-    /// The wheel's reference [rad/s]; `inv_radius` is 1/r [1/m]. Same value as
-    /// [`WheelGeometry::omega_ref_rad_s`].
+    /// The wheel's speed reference at the wheel shaft, `row · Ẋ / r` [rad/s], with
+    /// `inv_radius` = 1/r [1/m].
     pub fn omega_ref_rad_s(&self, factors: &Factors, inv_radius: f32, twist: &BodyTwist) -> f32 {
         let table = [0.0, 1.0, factors.front, factors.rear];
         // `x_factor` < 4 by construction; `get` keeps the step free of a panic path.
@@ -268,8 +255,9 @@ mod tests {
             ..BodyTwist::default()
         };
         let f = Factors::at(&BodyConfiguration::default(), 0.05);
-        let w: [f32; 7] =
-            core::array::from_fn(|i| PAPER_LAYOUT[i].omega_ref_rad_s(&f, R1, R2, 0.066, &twist));
+        let w: [f32; 7] = core::array::from_fn(|i| {
+            ResolvedRow::new(&PAPER_LAYOUT[i], R1, R2).omega_ref_rad_s(&f, 1.0 / 0.066, &twist)
+        });
         let v = 0.25 / 0.066;
         let expected = [v, 0.0, -v, v, v, 0.0, -v];
         for (a, b) in w.iter().zip(expected) {

@@ -9,17 +9,19 @@
 //! - over-speed o_i = d_i·(ω_i − ω_ref,i), drive torque m_i = d_i·τ_i;
 //! - over the *active* wheels A (|ω_ref,i| ≥ `active_min_rad_s`), the means of
 //!   the others ō_i, m̄_i (the paper's "/6" is n_a − 1 for seven wheels);
-//! - slipping ⇔ o_i > ō_i (eq. 4) and m_i < m̄_i (eq. 5);
+//! - slipping ⇔ o_i > ō_i + `overspeed_deadband`·|ω_ref,i| (eq. 4, with the one
+//!   departure from the paper, a dead band; 0 is the paper's strict comparison)
+//!   and m_i < m̄_i (eq. 5);
 //! - c_i = m_i / m̄_i when slipping and m̄_i > 0, else 1, kept in [c_floor, 1] (eq. 6);
 //! - c = min c_i, and every wheel's torque is scaled by the same c (eq. 7).
 //!
-//! Works on slices so that any number of wheels can be compared; the controller
-//! calls it with its fixed-size arrays.
+//! [`estimate_fixed`] works on fixed-size arrays and is what the controller calls;
+//! [`estimate`] checks slices of up to [`MAX_WHEELS`] and runs the same code.
 
 use crate::error::SlipError;
 use crate::status::Status;
 
-/// The estimator's two parameters.
+/// The estimator's parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SlipParams {
     /// A wheel takes part only when |ω_ref| ≥ this [rad/s]: a wheel that is not
@@ -35,7 +37,7 @@ pub struct SlipParams {
     pub overspeed_deadband: f32,
 }
 
-/// What one estimation found, beside the per-wheel slices it filled.
+/// What one estimation found, beside the per-wheel results.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SlipSummary {
     /// c = min c_i, in [c_floor, 1].
