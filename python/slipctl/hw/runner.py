@@ -43,6 +43,9 @@ from slipctl.hw.transport import TransportError
 NUM_WHEELS = 7
 SEQ_MOD = 0x10000  # u16 sequence numbers
 _BARE_TICK = b"\x00"
+# The torques of every disable and SAFE command; read-only so no caller can change it.
+_ZERO_TAU = np.zeros(NUM_WHEELS)
+_ZERO_TAU.flags.writeable = False
 
 
 class Mode(enum.Enum):
@@ -396,7 +399,7 @@ class Runner:
             frame.status & (proto.STATUS_COMM_LOST | proto.STATUS_JUST_RESET)
             or frame.faults & ~proto.FAULT_MEAS_RANGE
         )
-        tau = np.zeros(NUM_WHEELS)
+        tau = _ZERO_TAU
         flags = 0
         mode_before = self.mode
         if self.mode in (Mode.RUN, Mode.ARMING):
@@ -437,7 +440,7 @@ class Runner:
             self._set_mode(Mode.ARMING)
             self._log("slipctl: link good; ARMING")
         if self.mode != Mode.RUN:
-            tau = np.zeros(NUM_WHEELS)
+            tau = _ZERO_TAU
         cmd_mode = self.mode  # what the command was computed in, for the log
         seq = self._send_command(flags, tau)
         t_sent = time.perf_counter()
@@ -521,7 +524,7 @@ class Runner:
         self.controller.reset()
         if send and self.transport.is_open:
             try:
-                self._send_command(0, np.zeros(NUM_WHEELS))
+                self._send_command(0, _ZERO_TAU)
             except TransportError:
                 pass  # the link is what failed; the board's watchdog stops the motors
 
@@ -529,7 +532,7 @@ class Runner:
     def _send_command(self, flags: int, tau_nm: np.ndarray) -> int:
         self._cmd_seq = (self._cmd_seq + 1) % SEQ_MOD
         seq = self._cmd_seq
-        frame = proto.CommandFrame(seq=seq, flags=flags, tau_nm=[float(t) for t in tau_nm])
+        frame = proto.CommandFrame(seq=seq, flags=flags, tau_nm=tau_nm)
         try:
             wire = proto.encode_command(frame)
         except proto.ProtocolError as exc:
@@ -612,7 +615,7 @@ class Runner:
         first_disable_seq: int | None = None
         try:
             for n in range(cfg.exit_max_disable_frames):
-                seq = self._send_command(0, np.zeros(NUM_WHEELS))
+                seq = self._send_command(0, _ZERO_TAU)
                 if first_disable_seq is None:
                     first_disable_seq = seq
                 end = time.perf_counter() + wait_s
